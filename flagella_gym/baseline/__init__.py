@@ -1,0 +1,1 @@
+"""Reference formulations kept only to benchmark against (not used by the package itself)."""

@@ -1,0 +1,1 @@
+"""Benchmarks: each measures this package against a baseline run in the same process."""

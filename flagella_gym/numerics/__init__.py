@@ -1,0 +1,1 @@
+"""Numerical machinery: time stepping (IDA driver) and discretisation helpers."""

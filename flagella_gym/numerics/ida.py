@@ -1,0 +1,159 @@
+"""A chunk-wise driver around SUNDIALS IDA (scikits-odes 3.0) for banded index-1 DAEs.
+
+The models in :mod:`flagella_gym.physics` hand over a compiled residual
+``residual(t, y, yp, r, p)`` (``p`` a float64 parameter vector the residual reads on every
+call) and the half-bandwidths of their Jacobian.  :class:`DAESolver` owns one IDA object for
+its whole life and offers what simulations and environments need:
+
+* :meth:`DAESolver.advance` -- integrate to a time and return ``(y, yp)`` there;
+* :meth:`DAESolver.restart` -- jump to a given consistent state (new parameters, a restored
+  snapshot); implemented with ``reinit_IC`` because a second ``init_step`` leaks memory;
+* :attr:`DAESolver.stats` -- residual evaluations, outputs and wall time.
+
+Why band: with unknowns interleaved per arclength node the Jacobian is narrow, and IDA's
+difference-quotient band Jacobian then costs ``lband + uband + 1`` residual calls.  (In
+scikits-odes 3.0 a user Jacobian is only used by the dense solver.)  Failures raise
+:class:`SolverFailure` with IDA's own message, never return NaN.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scikits.odes.sundials.ida import IDA
+
+from .ida_stats import ida_counters
+
+__all__ = ["DAESolver", "SolverFailure", "SolverStats"]
+
+ResidualFn = Callable[[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
+
+
+class SolverFailure(RuntimeError):
+    """IDA could not continue; ``t`` is the last time reached, ``reason`` IDA's message."""
+
+    def __init__(self, reason: str, t: float):
+        super().__init__(f"solver failed at t = {t:.6g}: {reason}")
+        self.reason = reason
+        self.t = t
+
+
+@dataclass
+class SolverStats:
+    """Counters of one :class:`DAESolver` (cumulative over all chunks)."""
+
+    residual_calls: int = 0
+    outputs: int = 0
+    restarts: int = 0
+    wall_time_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"residual_calls": self.residual_calls, "outputs": self.outputs,
+                "restarts": self.restarts, "wall_time_s": round(self.wall_time_s, 6),
+                **self.extra}
+
+    def add_counters(self, counters: dict[str, int]) -> None:
+        """Accumulate IDA's counters (which ``reinit_IC`` resets) into ``extra``."""
+        for key, value in counters.items():
+            self.extra[key] = self.extra.get(key, 0) + value
+
+
+class DAESolver:
+    """IDA with a banded Jacobian, advanced in chunks.
+
+    Args:
+        residual: compiled ``residual(t, y, yp, r, p)``; writes r (shape (n,)) in place.
+        params: float64 vector ``p`` passed to every residual call.  The solver keeps a
+            reference; change it only through :meth:`restart`, with a consistent state.
+        t0: start time.
+        y0, yp0: consistent initial state, shape (n,).
+        lband, uband: lower / upper half-bandwidth of dF/dy + c dF/dyp.
+        algebraic: boolean mask (n,) of the algebraic unknowns.
+        rtol, atol: IDA tolerances (atol scalar or shape (n,)).
+        max_steps: internal steps allowed per :meth:`advance` output.
+    """
+
+    def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
+                 yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
+                 rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
+                 max_steps: int = 100_000):
+        self.params = params
+        self.stats = SolverStats()
+        self._residual = residual
+        n = y0.shape[0]
+        self._y = np.empty(n)
+        self._yp = np.empty(n)
+
+        def resfn(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray) -> int:
+            self.stats.residual_calls += 1
+            residual(t, y, yp, r, self.params)
+            return 0
+
+        self._ida = IDA(resfn, linsolver="band", lband=int(lband), uband=int(uband),
+                        rtol=float(rtol), atol=atol, max_steps=int(max_steps),
+                        algebraic_vars_idx=np.flatnonzero(algebraic),
+                        exclude_algvar_from_error=True, old_api=False)
+        # init_step once; later restarts use reinit_IC (see module docstring).
+        sol = self._ida.init_step(float(t0), np.array(y0, dtype=float), np.array(yp0, dtype=float))
+        if sol.flag < 0:
+            raise SolverFailure(str(sol.message), float(t0))
+        self.t = float(t0)
+        self._y[:] = y0
+        self._yp[:] = yp0
+        self._n = n
+
+    def statistics(self) -> dict:
+        """Counters so far: residual calls, outputs, wall time and IDA's step statistics."""
+        stats = SolverStats(self.stats.residual_calls, self.stats.outputs, self.stats.restarts,
+                            self.stats.wall_time_s, dict(self.stats.extra))
+        stats.add_counters(ida_counters(self._ida, self._n))
+        return stats.as_dict()
+
+    @property
+    def y(self) -> np.ndarray:
+        """Current state (a copy), shape (n,)."""
+        return self._y.copy()
+
+    @property
+    def yp(self) -> np.ndarray:
+        """Current time derivative (a copy), shape (n,)."""
+        return self._yp.copy()
+
+    def advance(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate to time ``t`` (> current time) and return views of ``(y, yp)`` there.
+
+        Raises:
+            SolverFailure: IDA stopped before ``t``; the solver keeps the last good state.
+        """
+        if not t > self.t:
+            raise ValueError(f"t must exceed the current time {self.t}, got {t}")
+        start = _time.perf_counter()
+        try:
+            sol = self._ida.step(float(t), self._y, self._yp)
+        finally:
+            self.stats.wall_time_s += _time.perf_counter() - start
+        if sol.flag < 0 or not np.all(np.isfinite(self._y)):
+            reason = str(sol.message) if sol.flag < 0 else "non-finite state"
+            t_fail = float(sol.errors.t) if sol.errors.t is not None else self.t
+            raise SolverFailure(reason, t_fail)
+        self.t = float(sol.values.t)
+        self.stats.outputs += 1
+        return self._y, self._yp
+
+    def restart(self, t: float, y: np.ndarray, yp: np.ndarray,
+                params: np.ndarray | None = None) -> None:
+        """Continue from the consistent state ``(t, y, yp)``, optionally with new ``params``."""
+        if params is not None:
+            self.params[:] = params
+        self.stats.add_counters(ida_counters(self._ida, self._n))
+        self._y[:] = y
+        self._yp[:] = yp
+        # reinit_IC wraps the arrays it is given without copying until IDAReInit runs,
+        # so pass private copies.
+        self._ida.reinit_IC(float(t), self._y.copy(), self._yp.copy())
+        self.t = float(t)
+        self.stats.restarts += 1

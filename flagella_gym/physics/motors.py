@@ -1,0 +1,55 @@
+"""Dynein kinetics shared by every model: two teams in a tug-of-war.
+
+    n±_t = η (1 − n±) − (1 − η) n± exp[f* (1 ± ζ γ_t)]
+
+Bound fractions n± are anchored in place (no diffusion); γ_t is the local shear rate.  With the
+sliding feedback switched off the detachment rate is the constant (1 − η) e^{f*}.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["equilibrium_bound_fraction", "motor_rates", "EXPONENT_CAP"]
+
+#: Largest exponent evaluated in the detachment rate.  Newton iterates far from the solution
+#: can carry absurd shear rates; capping keeps the residual finite so IDA just cuts its step.
+EXPONENT_CAP = 300.0
+
+
+def equilibrium_bound_fraction(eta: float, f_star: float) -> float:
+    """n0 = η / (η + (1 − η) e^{f*}): bound fraction of a motor team at rest."""
+    return eta / (eta + (1.0 - eta) * math.exp(f_star))
+
+
+@numba.njit(cache=True, inline="always")
+def motor_rates(n_plus: float, n_minus: float, shear_rate: float, eta: float, f_star: float,
+                zeta: float, feedback: bool) -> tuple[float, float]:
+    """Time derivatives (dn+/dt, dn-/dt) per τ at one node for shear rate γ_t (per τ)."""
+    if feedback:
+        a_plus = min(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP)
+        a_minus = min(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP)
+    else:
+        a_plus = f_star
+        a_minus = f_star
+    detach = 1.0 - eta
+    dn_plus = eta * (1.0 - n_plus) - detach * n_plus * math.exp(a_plus)
+    dn_minus = eta * (1.0 - n_minus) - detach * n_minus * math.exp(a_minus)
+    return dn_plus, dn_minus
+
+
+def motor_rates_array(n_plus: np.ndarray, n_minus: np.ndarray, shear_rate: np.ndarray,
+                      eta: float, f_star: float, zeta: float,
+                      feedback: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised :func:`motor_rates` for arrays of equal shape (numpy, not compiled)."""
+    if feedback:
+        a_plus = np.minimum(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP)
+        a_minus = np.minimum(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP)
+    else:
+        a_plus = a_minus = np.full_like(shear_rate, f_star)
+    detach = 1.0 - eta
+    return (eta * (1.0 - n_plus) - detach * n_plus * np.exp(a_plus),
+            eta * (1.0 - n_minus) - detach * n_minus * np.exp(a_minus))

@@ -1,0 +1,123 @@
+"""The reaction-diffusion (RD) beat model in the head frame, discretised for IDA.
+
+    μa ζ n̄ γ_t = γ_ss − μ (γ − C s) + μa ñ − λ γ_t ,   0 < s ≤ 1
+    n±_t      = η (1 − n±) − (1 − η) n± exp[f* (1 ± ζ γ_t)]
+    γ_t(0) + γ(0) = 0 (base, the paper's penalised form of γ(0) = 0),   γ_s(1) = C (tip)
+
+Discretisation (MODEL.md): m equally spaced nodes, h = 1/(m − 1), centred second differences,
+and a mirror node beyond the tip (γ_m = γ_{m−2} + 2hC) so the tip keeps its own moment
+balance.  The shear rate is carried as an algebraic unknown V (residual V − γ_t): y' then
+enters every residual linearly, which is what keeps IDA's Newton iteration robust at the
+paper's fitted sets.
+
+Unknowns are interleaved per node, ``y[4i:4i+4] = (γ_i, V_i, n+_i, n−_i)``, giving a banded
+Jacobian with half-bandwidths (5, 3) -- 9 residual calls per difference-quotient Jacobian.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..parameters import MotorParams
+from .motors import equilibrium_bound_fraction, motor_rates, motor_rates_array
+
+__all__ = ["FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params", "residual",
+           "consistent_rates", "initial_state", "algebraic_mask", "unpack"]
+
+#: Per-node unknowns, in storage order.
+FIELDS = ("gamma", "shear_rate", "n_plus", "n_minus")
+NV = len(FIELDS)
+LOWER_BANDWIDTH = 5
+UPPER_BANDWIDTH = 3
+
+# Indices into the parameter vector read by the compiled residual.
+P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H = range(9)
+
+
+def pack_params(params: MotorParams, points: int) -> np.ndarray:
+    """Parameter vector for :func:`residual`; shape (9,)."""
+    return np.array([params.mu, params.mu_a, params.eta, params.zeta, params.f_star,
+                     params.lam, params.curvature, float(params.feedback),
+                     1.0 / (points - 1)])
+
+
+@numba.njit(cache=True)
+def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float,
+                  curvature: float) -> float:
+    """γ_ss at one node; at the tip the mirror node γ_m = γ_{m-2} + 2hC replaces g_next."""
+    if is_tip:
+        return 2.0 * (g_prev - g + h * curvature) / (h * h)
+    return (g_next - 2.0 * g + g_prev) / (h * h)
+
+
+@numba.njit(cache=True)
+def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
+    """IDA residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (4m,))."""
+    mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
+    lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
+    m = y.shape[0] // NV
+    for i in range(m):
+        k = NV * i
+        g, v, npl, nmi = y[k], y[k + 1], y[k + 2], y[k + 3]
+        r[k] = yp[k] - v
+        if i == 0:
+            r[k + 1] = v + g
+        else:
+            g_next = y[k + NV] if i < m - 1 else 0.0
+            gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
+            r[k + 1] = ((mu_a * zeta * (npl + nmi) + lam) * v - gss + mu * (g - curv * i * h)
+                        - mu_a * (nmi - npl))
+        dp, dm = motor_rates(npl, nmi, v, eta, f_star, zeta, feedback)
+        r[k + 2] = yp[k + 2] - dp
+        r[k + 3] = yp[k + 3] - dm
+
+
+def algebraic_mask(points: int) -> np.ndarray:
+    """Boolean mask (4m,) of algebraic unknowns (the shear rates V)."""
+    mask = np.zeros((points, NV), dtype=bool)
+    mask[:, 1] = True
+    return mask.ravel()
+
+
+def consistent_rates(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
+                     params: MotorParams) -> np.ndarray:
+    """Shear rate γ_t (shape (m,)) that satisfies the moment balance for the given state."""
+    m = gamma.shape[0]
+    h = 1.0 / (m - 1)
+    s = np.linspace(0.0, 1.0, m)
+    gss = np.empty(m)
+    gss[1:-1] = (gamma[2:] - 2.0 * gamma[1:-1] + gamma[:-2]) / h**2
+    gss[-1] = 2.0 * (gamma[-2] - gamma[-1] + h * params.curvature) / h**2
+    drive = gss - params.mu * (gamma - params.curvature * s) + params.mu_a * (n_minus - n_plus)
+    rate = drive / (params.mu_a * params.zeta * (n_plus + n_minus) + params.lam)
+    rate[0] = -gamma[0]
+    return rate
+
+
+def pack_state(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
+               params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
+    """Consistent (y, y') for IDA from the differential fields, each of shape (m,)."""
+    rate = consistent_rates(gamma, n_plus, n_minus, params)
+    dp, dm = motor_rates_array(n_plus, n_minus, rate, params.eta, params.f_star, params.zeta,
+                               params.feedback)
+    y = np.stack([gamma, rate, n_plus, n_minus], axis=1).ravel()
+    # V' is unknown and unused (V is algebraic); zero is IDA's convention.
+    yp = np.stack([rate, np.zeros_like(rate), dp, dm], axis=1).ravel()
+    return y, yp
+
+
+def initial_state(params: MotorParams, points: int, amplitude: float = 1e-3
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's start: γ = A exp(−((s − 0.5)/0.1)²) (γ(0) = 0), n± = n0; consistent (y, y')."""
+    s = np.linspace(0.0, 1.0, points)
+    gamma = amplitude * np.exp(-(((s - 0.5) / 0.1) ** 2))
+    gamma[0] = 0.0
+    n0 = np.full(points, equilibrium_bound_fraction(params.eta, params.f_star))
+    return pack_state(gamma, n0, n0.copy(), params)
+
+
+def unpack(y: np.ndarray) -> dict[str, np.ndarray]:
+    """Split a state (4m,) or a stack (..., 4m) into the per-node fields, each (..., m)."""
+    fields = y.reshape(y.shape[:-1] + (-1, NV))
+    return {name: fields[..., j] for j, name in enumerate(FIELDS)}

@@ -1,0 +1,66 @@
+"""Figures in the style of the paper: kymographs and head-frame beat cycles (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from .analysis.summary import limit_cycle, mode_of  # noqa: E402
+
+__all__ = ["plot_result"]
+
+_KYMOGRAPHS = (("gamma", "shear angle γ", "RdBu_r"), ("n_plus", "bound fraction n⁺", "Greens"),
+               ("n_minus", "bound fraction n⁻", "Blues"))
+
+
+def _kymograph(ax, da: xr.DataArray, title: str, cmap: str) -> None:
+    values = da.values
+    symmetric = cmap == "RdBu_r"
+    vmax = float(np.abs(values).max()) if symmetric else None
+    mesh = ax.pcolormesh(da["time"].values, da["s"].values, values.T, shading="auto",
+                         cmap=cmap, vmin=-vmax if symmetric else None, vmax=vmax,
+                         rasterized=True)
+    ax.set(xlabel="time (τ)", ylabel="arclength s (L)", title=title)
+    plt.colorbar(mesh, ax=ax)
+
+
+def _beat_cycle(ax, ds: xr.Dataset) -> None:
+    """Head-frame centreline over one beat period, coloured by phase."""
+    fm = mode_of(ds)
+    part = limit_cycle(ds, "gamma")
+    t = part["time"].values
+    sel = np.flatnonzero(t >= t[-1] - fm.period)
+    colours = plt.cm.viridis(np.linspace(0, 1, sel.size))
+    step = max(1, sel.size // 24)
+    for c, k in zip(colours[::step], sel[::step]):
+        ax.plot(ds["x"].sel(time=t[k]).values, ds["y"].sel(time=t[k]).values, color=c, lw=1)
+    ax.set(aspect="equal", xlabel="x (L)", ylabel="y (L)",
+           title=f"beat cycle, head frame (period {fm.period:.2f} τ)")
+
+
+def plot_result(ds: xr.Dataset, path: str | os.PathLike, window: float | None = None) -> None:
+    """Kymographs of γ, n⁺, n⁻ over the last ``window`` τ (default: 4 periods) and the beat."""
+    t = ds["time"].values
+    try:
+        period = mode_of(ds).period
+    except ValueError:
+        period = (t[-1] - t[0]) / 4
+    window = window or min(4.0 * period, t[-1] - t[0])
+    recent = ds.sel(time=slice(t[-1] - window, None))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
+    for ax, (name, title, cmap) in zip(axes.flat, _KYMOGRAPHS):
+        _kymograph(ax, recent[name], title, cmap)
+    if "x" in ds and "y" in ds and np.ptp(ds["gamma"].values) > 0:
+        _beat_cycle(axes.flat[3], ds)
+    params = ", ".join(f"{k} = {ds.attrs[k]:g}" for k in ("mu", "mu_a", "eta", "zeta")
+                       if k in ds.attrs)
+    fig.suptitle(f"{ds.attrs.get('model', '').upper()} model: {params}")
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,19 @@
+"""Shared fixtures: simulations used by several tests are run once per session."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
+
+from flagella_gym.parameters import preset  # noqa: E402
+from flagella_gym.simulation import simulate_rd  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def fitted_runs():
+    """The paper's three fitted sets, 100 τ each from the paper's initial perturbation."""
+    return {name: simulate_rd(preset(name), 100.0) for name in ("bull-sperm", "wild-type", "mbo2")}

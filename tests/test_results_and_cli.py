@@ -1,0 +1,62 @@
+"""Output contract: netCDF layout, JSON summary, errors for bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flagella_gym.parameters import preset
+from flagella_gym.results import head_frame_centreline, load, save
+from flagella_gym.simulation import simulate_rd
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "flagella_gym.cli", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_netcdf_round_trip(tmp_path):
+    ds = simulate_rd(preset("notebook", curvature=0.1), 2.0, save_every=0.1)
+    path = tmp_path / "run.nc"
+    save(ds, path)
+    back = load(path)
+    for name in ("gamma", "n_plus", "n_minus", "x", "y"):
+        assert back[name].dims == ("time", "s")
+        np.testing.assert_array_equal(back[name].values, ds[name].values)
+    np.testing.assert_allclose(back["time"].values, np.arange(0, 2.05, 0.1), atol=1e-12)
+    assert back["s"].values[0] == 0 and back["s"].values[-1] == 1
+    for key, value in preset("notebook", curvature=0.1).as_dict().items():
+        assert back.attrs[key] == value
+    assert back.attrs["status"] == "completed"
+
+
+def test_centreline_has_unit_speed():
+    s = np.linspace(0, 1, 401)
+    gamma = 0.8 * np.sin(3 * s)[None, :]
+    x, y = head_frame_centreline(gamma, s)
+    speed = np.hypot(np.diff(x[0]), np.diff(y[0])) / np.diff(s)
+    assert speed == pytest.approx(np.ones(400), abs=1e-4)
+    assert (x[0, 0], y[0, 0]) == (0.0, 0.0)
+
+
+def test_simulate_command_writes_contract_file(tmp_path):
+    out = tmp_path / "rd.nc"
+    proc = _cli("simulate", "rd", "--mu", "100", "--mu-a", "2500", "--eta", "0.14",
+                "--zeta", "0.3", "--t-end", "20", "--save-every", "0.02", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["status"] == "completed"
+    assert summary["wave_direction"] == "base_to_tip"
+    assert summary["solver"]["steps"] > 0
+    ds = load(out)
+    assert ds.attrs["mu_a"] == 2500.0 and ds.attrs["zeta"] == 0.3
+    assert ds["time"].values[1] == pytest.approx(0.02)
+
+
+def test_bad_input_names_parameter_and_range():
+    proc = _cli("simulate", "rd", "--eta", "1.5", "--t-end", "1")
+    assert proc.returncode == 2
+    assert "eta must be a finite number in (0, 1)" in proc.stderr
+    assert "Traceback" not in proc.stderr
