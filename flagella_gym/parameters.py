@@ -20,10 +20,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset"]
+__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset", "check_range"]
 
 
-def _check(name: str, value: float, *, low: float | None = None, high: float | None = None,
+def check_range(name: str, value: float, *, low: float | None = None, high: float | None = None,
            low_open: bool = False, high_open: bool = False) -> None:
     """Raise ``ValueError`` naming ``name`` unless ``value`` lies in the stated range."""
     lo = "-inf" if low is None else f"{low:g}"
@@ -63,13 +63,13 @@ class MotorParams:
     feedback: bool = True
 
     def __post_init__(self) -> None:
-        _check("mu", self.mu, low=0.0)
-        _check("mu_a", self.mu_a, low=0.0)
-        _check("eta", self.eta, low=0.0, high=1.0, low_open=True, high_open=True)
-        _check("zeta", self.zeta, low=0.0, low_open=True)
-        _check("f_star", self.f_star, low=0.0, low_open=True)
-        _check("lam", self.lam, low=0.0)
-        _check("curvature", self.curvature)
+        check_range("mu", self.mu, low=0.0)
+        check_range("mu_a", self.mu_a, low=0.0)
+        check_range("eta", self.eta, low=0.0, high=1.0, low_open=True, high_open=True)
+        check_range("zeta", self.zeta, low=0.0, low_open=True)
+        check_range("f_star", self.f_star, low=0.0, low_open=True)
+        check_range("lam", self.lam, low=0.0)
+        check_range("curvature", self.curvature)
         if not isinstance(self.feedback, bool):
             raise ValueError(f"feedback must be True or False, got {self.feedback!r}")
         if self.mu_a == 0.0 and self.lam == 0.0:
@@ -106,11 +106,11 @@ class SwimmerParams(MotorParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check("sp", self.sp, low=0.0, low_open=True)
-        _check("head_major", self.head_major, low=0.0, high=1.0, low_open=True, high_open=True)
-        _check("head_minor", self.head_minor, low=0.0, high=self.head_major, low_open=True,
+        check_range("sp", self.sp, low=0.0, low_open=True)
+        check_range("head_major", self.head_major, low=0.0, high=1.0, low_open=True, high_open=True)
+        check_range("head_minor", self.head_minor, low=0.0, high=self.head_major, low_open=True,
                high_open=True)
-        _check("flagellum_radius", self.flagellum_radius, low=0.0, high=0.1, low_open=True,
+        check_range("flagellum_radius", self.flagellum_radius, low=0.0, high=0.1, low_open=True,
                high_open=True)
 
     def motor(self) -> MotorParams:

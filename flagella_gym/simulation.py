@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from .numerics.ida import DAESolver, SolverFailure
-from .parameters import MotorParams, _check
+from .parameters import MotorParams, check_range
 from .physics import rd
 from .results import head_frame_centreline, make_dataset
 
@@ -32,6 +32,10 @@ class SolverOptions:
         atol_motors: absolute tolerance on the bound fractions n±.  Motor populations switch
             within ~1e-4 τ as a detachment front passes a node; controlling their error far
             below what moves γ costs steps without changing the beat (see the bench).
+        atol_rate: absolute tolerance on the algebraic shear rate V.  V is excluded from
+            IDA's error test, so this only sets how tightly Newton must converge it; 1e-8
+            (near the clamped base, where V ≈ 0) costs ~4x the Newton failures at the
+            bull-sperm set for no change in γ.
         max_steps: internal steps allowed between two outputs.
     """
 
@@ -39,14 +43,16 @@ class SolverOptions:
     rtol: float = 1e-6
     atol_shape: float = 1e-8
     atol_motors: float = 1e-6
+    atol_rate: float = 1e-4
     max_steps: int = 200_000
 
     def __post_init__(self) -> None:
         if not isinstance(self.points, (int, np.integer)) or self.points < 5:
             raise ValueError(f"points must be an integer in [5, inf), got {self.points!r}")
-        _check("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
-        _check("atol_shape", self.atol_shape, low=0.0, low_open=True)
-        _check("atol_motors", self.atol_motors, low=0.0, low_open=True)
+        check_range("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
+        check_range("atol_shape", self.atol_shape, low=0.0, low_open=True)
+        check_range("atol_motors", self.atol_motors, low=0.0, low_open=True)
+        check_range("atol_rate", self.atol_rate, low=0.0, low_open=True)
 
     def replace(self, **changes) -> "SolverOptions":
         return replace(self, **changes)
@@ -55,7 +61,7 @@ class SolverOptions:
 def _rd_atol(options: SolverOptions) -> np.ndarray:
     atol = np.empty((options.points, rd.NV))
     atol[:, 0] = options.atol_shape
-    atol[:, 1] = options.atol_shape  # shear rate: algebraic, excluded from the error test
+    atol[:, 1] = options.atol_rate
     atol[:, 2:] = options.atol_motors
     return atol.ravel()
 
@@ -74,8 +80,8 @@ def rd_solver(params: MotorParams, options: SolverOptions = SolverOptions(),
 
 def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray:
     """Output grid t0 + k·save_every up to t_end inclusive, shape (n,) (n ≥ 1)."""
-    _check("t_end", t_end, low=t0, low_open=True)
-    _check("save_every", save_every, low=0.0, high=t_end - t0, low_open=True)
+    check_range("t_end", t_end, low=t0, low_open=True)
+    check_range("save_every", save_every, low=0.0, high=t_end - t0, low_open=True)
     count = int(math.floor((t_end - t0) / save_every + 1e-9))
     return t0 + save_every * np.arange(1, count + 1)
 
@@ -125,4 +131,4 @@ def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
 
 def _options_attrs(options: SolverOptions) -> dict:
     return {"points": options.points, "rtol": options.rtol, "atol_shape": options.atol_shape,
-            "atol_motors": options.atol_motors}
+            "atol_motors": options.atol_motors, "atol_rate": options.atol_rate}

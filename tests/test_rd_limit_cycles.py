@@ -61,3 +61,11 @@ def test_grid_convergence():
     r2_51 = r_squared(fine[::4], modes[51].mode)
     assert r2_101 >= 0.99
     assert 1 - r2_101 < 1 - r2_51  # error shrinks with refinement
+
+
+@pytest.mark.slow
+def test_grid_convergence_at_the_bull_sperm_set():
+    modes = {m: mode_of(simulate_rd(preset("bull-sperm"), 100.0, options=SolverOptions(points=m)))
+             for m in (51, 101, 201)}
+    assert r_squared(modes[201].mode[::2], modes[101].mode) >= 0.99
+    assert modes[101].omega == pytest.approx(modes[201].omega, rel=0.01)
