@@ -32,10 +32,6 @@ class SolverOptions:
         atol_motors: absolute tolerance on the bound fractions n±.  Motor populations switch
             within ~1e-4 τ as a detachment front passes a node; controlling their error far
             below what moves γ costs steps without changing the beat (see the bench).
-        atol_rate: absolute tolerance on the algebraic shear rate V.  V is excluded from
-            IDA's error test, so this only sets how tightly Newton must converge it; 1e-8
-            (near the clamped base, where V ≈ 0) costs ~4x the Newton failures at the
-            bull-sperm set for no change in γ.
         max_steps: internal steps allowed between two outputs.
     """
 
@@ -43,7 +39,6 @@ class SolverOptions:
     rtol: float = 1e-6
     atol_shape: float = 1e-8
     atol_motors: float = 1e-6
-    atol_rate: float = 1e-4
     max_steps: int = 200_000
 
     def __post_init__(self) -> None:
@@ -52,7 +47,6 @@ class SolverOptions:
         check_range("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
         check_range("atol_shape", self.atol_shape, low=0.0, low_open=True)
         check_range("atol_motors", self.atol_motors, low=0.0, low_open=True)
-        check_range("atol_rate", self.atol_rate, low=0.0, low_open=True)
 
     def replace(self, **changes) -> "SolverOptions":
         return replace(self, **changes)
@@ -61,8 +55,7 @@ class SolverOptions:
 def _rd_atol(options: SolverOptions) -> np.ndarray:
     atol = np.empty((options.points, rd.NV))
     atol[:, 0] = options.atol_shape
-    atol[:, 1] = options.atol_rate
-    atol[:, 2:] = options.atol_motors
+    atol[:, 1:] = options.atol_motors
     return atol.ravel()
 
 
@@ -75,7 +68,8 @@ def rd_solver(params: MotorParams, options: SolverOptions = SolverOptions(),
     return DAESolver(rd.residual, rd.pack_params(params, options.points), t0, y0, yp0,
                      lband=rd.LOWER_BANDWIDTH, uband=rd.UPPER_BANDWIDTH,
                      algebraic=rd.algebraic_mask(options.points), rtol=options.rtol,
-                     atol=_rd_atol(options), max_steps=options.max_steps)
+                     atol=_rd_atol(options), nonnegative=rd.motor_mask(options.points),
+                     max_steps=options.max_steps)
 
 
 def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray:
@@ -119,6 +113,8 @@ def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
     done_times, states, reason, t_fail = collect(solver, times)
     wall = _time.perf_counter() - start
     fields = rd.unpack(states)
+    fields["shear_rate"] = rd.shear_rate(fields["gamma"], fields["n_plus"], fields["n_minus"],
+                                         params)
     s = np.linspace(0.0, 1.0, options.points)
     x, yy = head_frame_centreline(fields["gamma"], s)
     attrs = {"model": "rd", **params.as_dict(), **_options_attrs(options),
@@ -131,4 +127,4 @@ def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
 
 def _options_attrs(options: SolverOptions) -> dict:
     return {"points": options.points, "rtol": options.rtol, "atol_shape": options.atol_shape,
-            "atol_motors": options.atol_motors, "atol_rate": options.atol_rate}
+            "atol_motors": options.atol_motors}

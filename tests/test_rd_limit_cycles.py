@@ -15,7 +15,7 @@ def test_fitted_sets_reach_a_limit_cycle(fitted_runs, name):
     assert ds.attrs["status"] == "completed"
     assert float(ds["time"][-1]) == pytest.approx(100.0)
     for n in ("n_plus", "n_minus"):
-        assert -1e-4 <= float(ds[n].min()) and float(ds[n].max()) <= 1.0
+        assert -1e-5 <= float(ds[n].min()) and float(ds[n].max()) <= 1.0
     g = ds["gamma"]
     first = g.sel(time=slice(50, 75))
     second = g.sel(time=slice(75, 100))

@@ -35,10 +35,14 @@ def _near_onset(epsilon: float, t_end: float):
     return simulate_rd(MotorParams(mu=MU, mu_a=mu_a, eta=ETA, zeta=ZETA), t_end)
 
 
-def test_below_onset_perturbations_decay():
-    ds = _near_onset(-0.1, 40.0)
+def test_below_onset_perturbations_decay_at_the_linear_rate():
+    ds = _near_onset(-0.1, 20.0)
+    t = ds["time"].values
     amp = np.abs(ds["gamma"].values).max(axis=1)
-    assert amp[-1] < 1e-6 * amp[0]
+    window = (t >= 3) & (t <= 15)
+    rate = np.polyfit(t[window], np.log(amp[window]), 1)[0]
+    assert amp[-1] < 1e-2 * amp[0]
+    assert rate == pytest.approx(growth_rate_per_tau(-0.1, ETA), rel=0.1)
 
 
 @pytest.fixture(scope="module")

@@ -30,7 +30,7 @@ def _ours(params: MotorParams, t_end: float) -> tuple[float, object]:
     return time.perf_counter() - start, ds
 
 
-def _motors_in_range(ds, slack: float = 1e-4) -> bool:
+def _motors_in_range(ds, slack: float = 1e-5) -> bool:
     """n± within [0, 1] up to the solver's absolute tolerance scale."""
     return bool(ds["n_plus"].min() >= -slack and ds["n_minus"].min() >= -slack
                 and ds["n_plus"].max() <= 1 + slack and ds["n_minus"].max() <= 1 + slack)

@@ -74,13 +74,15 @@ class DAESolver:
         lband, uband: lower / upper half-bandwidth of dF/dy + c dF/dyp.
         algebraic: boolean mask (n,) of the algebraic unknowns.
         rtol, atol: IDA tolerances (atol scalar or shape (n,)).
+        nonnegative: optional boolean mask (n,) of unknowns IDA must keep ≥ 0 (it shortens
+            a step that would make one negative).
         max_steps: internal steps allowed per :meth:`advance` output.
     """
 
     def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
-                 max_steps: int = 100_000):
+                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000):
         self.params = params
         self.stats = SolverStats()
         self._residual = residual
@@ -93,10 +95,14 @@ class DAESolver:
             residual(t, y, yp, r, self.params)
             return 0
 
+        constraints = {}
+        if nonnegative is not None:
+            # Full-length constraints_type (scikits-odes 3.0 mishandles constraints_idx).
+            constraints["constraints_type"] = np.where(nonnegative, 1.0, 0.0)
         self._ida = IDA(resfn, linsolver="band", lband=int(lband), uband=int(uband),
                         rtol=float(rtol), atol=atol, max_steps=int(max_steps),
                         algebraic_vars_idx=np.flatnonzero(algebraic),
-                        exclude_algvar_from_error=True, old_api=False)
+                        exclude_algvar_from_error=True, old_api=False, **constraints)
         # init_step once; later restarts use reinit_IC (see module docstring).
         sol = self._ida.init_step(float(t0), np.array(y0, dtype=float), np.array(yp0, dtype=float))
         if sol.flag < 0:

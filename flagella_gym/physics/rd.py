@@ -6,12 +6,18 @@
 
 Discretisation (MODEL.md): m equally spaced nodes, h = 1/(m − 1), centred second differences,
 and a mirror node beyond the tip (γ_m = γ_{m−2} + 2hC) so the tip keeps its own moment
-balance.  The shear rate is carried as an algebraic unknown V (residual V − γ_t): y' then
-enters every residual linearly, which is what keeps IDA's Newton iteration robust at the
-paper's fitted sets.
+balance.
 
-Unknowns are interleaved per node, ``y[4i:4i+4] = (γ_i, V_i, n+_i, n−_i)``, giving a banded
-Jacobian with half-bandwidths (5, 3) -- 9 residual calls per difference-quotient Jacobian.
+Why the shear rate is not taken from y′: written with γ_t = y′ inside the detachment
+exponentials the residual is strongly nonlinear in y′ and IDA stalls at the paper's fitted
+sets.  Here the motor residuals use the shear rate the moment balance gives for the current
+state, V(y) = (γ_ss − μ(γ − Cs) + μa ñ)/(μa ζ n̄ + λ), so y′ enters every residual linearly.
+(Carrying V as an extra algebraic unknown does the same; measured on the paper grid it is
+1.2-1.5x slower, with 101 more unknowns.)
+
+Unknowns are interleaved per node, ``y[3i:3i+3] = (γ_i, n+_i, n−_i)``, giving a banded
+Jacobian with half-bandwidths (3, 3) -- 7 residual calls per difference-quotient Jacobian.
+All unknowns are differential.
 """
 
 from __future__ import annotations
@@ -22,13 +28,14 @@ import numpy as np
 from ..parameters import MotorParams
 from .motors import equilibrium_bound_fraction, motor_rates, motor_rates_array
 
-__all__ = ["FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params", "residual",
-           "consistent_rates", "initial_state", "algebraic_mask", "unpack"]
+__all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params", "residual",
+           "shear_rate", "pack_state", "initial_state", "algebraic_mask", "motor_mask",
+           "unpack"]
 
 #: Per-node unknowns, in storage order.
-FIELDS = ("gamma", "shear_rate", "n_plus", "n_minus")
+FIELDS = ("gamma", "n_plus", "n_minus")
 NV = len(FIELDS)
-LOWER_BANDWIDTH = 5
+LOWER_BANDWIDTH = 3
 UPPER_BANDWIDTH = 3
 
 # Indices into the parameter vector read by the compiled residual.
@@ -53,57 +60,63 @@ def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float
 
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
-    """IDA residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (4m,))."""
+    """IDA residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (3m,))."""
     mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
     lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
     m = y.shape[0] // NV
     for i in range(m):
         k = NV * i
-        g, v, npl, nmi = y[k], y[k + 1], y[k + 2], y[k + 3]
-        r[k] = yp[k] - v
+        g, npl, nmi = y[k], y[k + 1], y[k + 2]
         if i == 0:
-            r[k + 1] = v + g
+            rate = -g
+            r[k] = yp[k] - rate
         else:
             g_next = y[k + NV] if i < m - 1 else 0.0
             gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
-            r[k + 1] = ((mu_a * zeta * (npl + nmi) + lam) * v - gss + mu * (g - curv * i * h)
-                        - mu_a * (nmi - npl))
-        dp, dm = motor_rates(npl, nmi, v, eta, f_star, zeta, feedback)
-        r[k + 2] = yp[k + 2] - dp
-        r[k + 3] = yp[k + 3] - dm
+            drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
+            drag = mu_a * zeta * (npl + nmi) + lam
+            rate = drive / drag
+            r[k] = drag * yp[k] - drive
+        dp, dm = motor_rates(npl, nmi, rate, eta, f_star, zeta, feedback)
+        r[k + 1] = yp[k + 1] - dp
+        r[k + 2] = yp[k + 2] - dm
 
 
 def algebraic_mask(points: int) -> np.ndarray:
-    """Boolean mask (4m,) of algebraic unknowns (the shear rates V)."""
+    """Boolean mask (3m,) of algebraic unknowns: none in this formulation."""
+    return np.zeros(points * NV, dtype=bool)
+
+
+def motor_mask(points: int) -> np.ndarray:
+    """Boolean mask (3m,) of the bound fractions n± (kept non-negative by IDA)."""
     mask = np.zeros((points, NV), dtype=bool)
-    mask[:, 1] = True
+    mask[:, 1:] = True
     return mask.ravel()
 
 
-def consistent_rates(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
-                     params: MotorParams) -> np.ndarray:
-    """Shear rate γ_t (shape (m,)) that satisfies the moment balance for the given state."""
-    m = gamma.shape[0]
+def shear_rate(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
+               params: MotorParams) -> np.ndarray:
+    """γ_t from the moment balance for states of shape (..., m); same shape out."""
+    m = gamma.shape[-1]
     h = 1.0 / (m - 1)
     s = np.linspace(0.0, 1.0, m)
-    gss = np.empty(m)
-    gss[1:-1] = (gamma[2:] - 2.0 * gamma[1:-1] + gamma[:-2]) / h**2
-    gss[-1] = 2.0 * (gamma[-2] - gamma[-1] + h * params.curvature) / h**2
+    gss = np.empty_like(gamma)
+    gss[..., 1:-1] = (gamma[..., 2:] - 2.0 * gamma[..., 1:-1] + gamma[..., :-2]) / h**2
+    gss[..., -1] = 2.0 * (gamma[..., -2] - gamma[..., -1] + h * params.curvature) / h**2
     drive = gss - params.mu * (gamma - params.curvature * s) + params.mu_a * (n_minus - n_plus)
     rate = drive / (params.mu_a * params.zeta * (n_plus + n_minus) + params.lam)
-    rate[0] = -gamma[0]
+    rate[..., 0] = -gamma[..., 0]
     return rate
 
 
 def pack_state(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
                params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
-    """Consistent (y, y') for IDA from the differential fields, each of shape (m,)."""
-    rate = consistent_rates(gamma, n_plus, n_minus, params)
+    """Consistent (y, y') for IDA from the fields, each of shape (m,)."""
+    rate = shear_rate(gamma, n_plus, n_minus, params)
     dp, dm = motor_rates_array(n_plus, n_minus, rate, params.eta, params.f_star, params.zeta,
                                params.feedback)
-    y = np.stack([gamma, rate, n_plus, n_minus], axis=1).ravel()
-    # V' is unknown and unused (V is algebraic); zero is IDA's convention.
-    yp = np.stack([rate, np.zeros_like(rate), dp, dm], axis=1).ravel()
+    y = np.stack([gamma, n_plus, n_minus], axis=1).ravel()
+    yp = np.stack([rate, dp, dm], axis=1).ravel()
     return y, yp
 
 
@@ -118,6 +131,6 @@ def initial_state(params: MotorParams, points: int, amplitude: float = 1e-3
 
 
 def unpack(y: np.ndarray) -> dict[str, np.ndarray]:
-    """Split a state (4m,) or a stack (..., 4m) into the per-node fields, each (..., m)."""
+    """Split a state (3m,) or a stack (..., 3m) into the per-node fields, each (..., m)."""
     fields = y.reshape(y.shape[:-1] + (-1, NV))
     return {name: fields[..., j] for j, name in enumerate(FIELDS)}
