@@ -1,7 +1,8 @@
-"""Simulation drivers: run a model on IDA and collect its output as a Dataset.
+"""Simulation drivers: a stateful :class:`Simulation` (advance in chunks, change parameters,
+snapshot and restore) for the RD, chemoEH and decoupled models, and ``simulate`` for whole runs.
 
-``simulate_rd`` is the RD entry point.  A run that IDA cannot finish is returned, not raised:
-the Dataset holds everything up to the failure with ``status = "failed"`` and the reason.
+A run IDA cannot finish is returned, not raised: the Dataset holds everything up to the failure
+with ``status = "failed"`` and the reason.
 """
 
 from __future__ import annotations
@@ -13,12 +14,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 import xarray as xr
 
+from .models import MODEL_NAMES, ModelAdapter, adapter
+from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver, SolverFailure
-from .parameters import MotorParams, check_range
-from .physics import rd
-from .results import head_frame_centreline, make_dataset
+from .parameters import MotorParams, SwimmerParams, check_range
+from .physics.decoupled import rigid_body_velocity
+from .results import make_dataset
 
-__all__ = ["SolverOptions", "simulate_rd", "rd_solver", "collect", "output_times"]
+__all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
+           "rd_solver", "collect", "output_times"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,9 @@ class SolverOptions:
         atol_motors: absolute tolerance on the bound fractions n±.  Motor populations switch
             within ~1e-4 τ as a detachment front passes a node; controlling their error far
             below what moves γ costs steps without changing the beat (see the bench).
+        atol_forces: absolute tolerance on algebraic unknowns (internal forces N, T and the
+            chemoEH auxiliaries); they are excluded from the error test, so this only sets
+            how tightly Newton converges them.
         max_steps: internal steps allowed between two outputs.
     """
 
@@ -39,6 +46,7 @@ class SolverOptions:
     rtol: float = 1e-6
     atol_shape: float = 1e-8
     atol_motors: float = 1e-6
+    atol_forces: float = 1e-6
     max_steps: int = 200_000
 
     def __post_init__(self) -> None:
@@ -47,29 +55,10 @@ class SolverOptions:
         check_range("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
         check_range("atol_shape", self.atol_shape, low=0.0, low_open=True)
         check_range("atol_motors", self.atol_motors, low=0.0, low_open=True)
+        check_range("atol_forces", self.atol_forces, low=0.0, low_open=True)
 
     def replace(self, **changes) -> "SolverOptions":
         return replace(self, **changes)
-
-
-def _rd_atol(options: SolverOptions) -> np.ndarray:
-    atol = np.empty((options.points, rd.NV))
-    atol[:, 0] = options.atol_shape
-    atol[:, 1:] = options.atol_motors
-    return atol.ravel()
-
-
-def rd_solver(params: MotorParams, options: SolverOptions = SolverOptions(),
-              y0: np.ndarray | None = None, yp0: np.ndarray | None = None,
-              t0: float = 0.0) -> DAESolver:
-    """An IDA solver for the RD model, from the paper's initial state unless (y0, yp0) given."""
-    if y0 is None:
-        y0, yp0 = rd.initial_state(params, options.points)
-    return DAESolver(rd.residual, rd.pack_params(params, options.points), t0, y0, yp0,
-                     lband=rd.LOWER_BANDWIDTH, uband=rd.UPPER_BANDWIDTH,
-                     algebraic=rd.algebraic_mask(options.points), rtol=options.rtol,
-                     atol=_rd_atol(options), nonnegative=rd.motor_mask(options.points),
-                     max_steps=options.max_steps)
 
 
 def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray:
@@ -98,33 +87,215 @@ def collect(solver: DAESolver, times: np.ndarray
     return np.array(done_times), np.array(states), "", math.nan
 
 
+@dataclass(frozen=True)
+class Snapshot:
+    """Everything needed to continue a simulation exactly where it was (picklable).
+
+    IDA objects do not pickle, so a snapshot holds the consistent state (t, y, y') and the
+    decoupled swimmer's rigid-body pose; restoring re-initialises IDA from it.
+    """
+
+    model: str
+    params: MotorParams
+    options: SolverOptions
+    t: float
+    y: np.ndarray
+    yp: np.ndarray
+    pose: np.ndarray  # (x0, y0, θ0) of the decoupled swimmer; unused otherwise
+
+
+def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
+            y: np.ndarray, yp: np.ndarray) -> DAESolver:
+    points = options.points
+    return DAESolver(model.residual, model.pack_params(params, points), t, y, yp,
+                     lband=model.lband, uband=model.uband,
+                     algebraic=model.algebraic_mask(points), rtol=options.rtol,
+                     atol=model.atol(points, options.atol_shape, options.atol_motors,
+                                     options.atol_forces),
+                     nonnegative=model.motor_mask(points), max_steps=options.max_steps)
+
+
+def _check_params(model: str, params: MotorParams) -> None:
+    if model not in MODEL_NAMES:
+        raise ValueError(f"model must be one of {MODEL_NAMES}, got {model!r}")
+    if model != "rd" and not isinstance(params, SwimmerParams):
+        raise ValueError(f"model {model!r} needs SwimmerParams (sp and head geometry), "
+                         f"got {type(params).__name__}")
+
+
+class Simulation:
+    """One swimmer (or head-frame flagellum) integrated by IDA, advanced in chunks.
+
+    Args:
+        model: "rd", "chemoeh" or "decoupled".
+        params: :class:`MotorParams` (rd) or :class:`SwimmerParams`.
+        options: discretisation and tolerances.
+        snapshot: continue from a :meth:`snapshot` instead of the paper's start.
+        pose: initial (x0, y0, θ0) of the base/head for a fresh swimmer (lab frame).
+    """
+
+    #: Sub-step (τ) of the decoupled swimmer's rigid-body integration (trapezoid rule).
+    body_dt = 0.01
+
+    def __init__(self, model: str, params: MotorParams, options: SolverOptions = SolverOptions(),
+                 snapshot: Snapshot | None = None,
+                 pose: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+        _check_params(model, params)
+        self.model = model
+        self.params = params
+        self.options = options
+        self._adapter = adapter(model)
+        self._pose = np.array(pose, dtype=float)
+        if snapshot is not None:
+            t, y, yp = snapshot.t, snapshot.y, snapshot.yp
+            self._pose = snapshot.pose.copy()
+        else:
+            t = 0.0
+            y = self._adapter.start(params, options.points)
+            if model == "chemoeh":
+                y[0], y[1] = self._pose[0], self._pose[1]
+                y[2] = self._pose[2]
+            y, yp = self._consistent(t, y, np.zeros_like(y), params)
+        self._solver = _solver(self._adapter, params, options, t, y, yp)
+
+    # -- state -------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Current time, τ."""
+        return self._solver.t
+
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the current (y, y')."""
+        return self._solver.y, self._solver.yp
+
+    @property
+    def pose(self) -> np.ndarray:
+        """Base position and head angle (x0, y0, θ0), shape (3,)."""
+        if self.model == "chemoeh":
+            y = self._solver.y
+            return np.array([y[0], y[1], y[2]])
+        return self._pose.copy()
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Named fields of the current state (arrays (m,) and scalars), lab frame if swimming."""
+        ds_fields = self._fields(self._solver.y[None, :], self._pose[None, :])
+        return {k: v[0] for k, v in ds_fields.items()}
+
+    def statistics(self) -> dict:
+        return self._solver.statistics()
+
+    # -- stepping ----------------------------------------------------------------------
+    def advance(self, t: float) -> None:
+        """Integrate to time ``t``.  Raises :class:`SolverFailure` (state kept at the last
+        good time) if IDA cannot get there."""
+        if self.model != "decoupled":
+            self._solver.advance(t)
+            return
+        while self._solver.t < t - 1e-12:
+            t_next = min(t, self._solver.t + self.body_dt)
+            before = self._body_velocity(self._solver.y, self._solver.yp, self._pose[2])
+            t_prev = self._solver.t
+            y, yp = self._solver.advance(t_next)
+            dt = self._solver.t - t_prev
+            theta_pred = self._pose[2] + dt * before[2]
+            after = self._body_velocity(y, yp, theta_pred)
+            self._pose += 0.5 * dt * (before + after)
+
+    def _body_velocity(self, y: np.ndarray, yp: np.ndarray, theta0: float) -> np.ndarray:
+        """(ẋ0, ẏ0, θ0_t) of the decoupled swimmer for RD state (y, y')."""
+        gamma, gamma_t = y[0::3], yp[0::3]
+        u, omega = rigid_body_velocity(gamma[None, :], gamma_t[None, :], np.array([theta0]),
+                                       self.params)
+        return np.array([u[0, 0], u[0, 1], omega[0]])
+
+    def set_params(self, params: MotorParams) -> None:
+        """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
+
+        The differential state (shape, motors, pose) is kept; internal forces and rates are
+        made consistent with the new parameters before IDA restarts.
+        """
+        _check_params(self.model, params)
+        y, yp = self._consistent(self.t, self._solver.y, self._solver.yp, params)
+        self._solver.restart(self.t, y, yp, self._adapter.pack_params(params,
+                                                                      self.options.points))
+        self.params = params
+
+    def _consistent(self, t: float, y: np.ndarray, yp: np.ndarray,
+                    params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
+        a = self._adapter
+        return consistent_state(a.residual, a.pack_params(params, self.options.points), t, y,
+                                yp, a.algebraic_mask(self.options.points), a.lband, a.uband)
+
+    # -- snapshots ---------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        """A picklable copy of the current state."""
+        y, yp = self.state
+        return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose)
+
+    @classmethod
+    def restore(cls, snapshot: Snapshot) -> "Simulation":
+        """A new simulation continuing from ``snapshot``."""
+        return cls(snapshot.model, snapshot.params, snapshot.options, snapshot=snapshot)
+
+    # -- whole runs --------------------------------------------------------------------
+    def run(self, t_end: float, save_every: float = 0.01) -> xr.Dataset:
+        """Advance to ``t_end`` saving every ``save_every``; returns the result Dataset."""
+        times = output_times(t_end, save_every, self.t)
+        start = _time.perf_counter()
+        done, states, poses = [self.t], [self._solver.y], [self.pose]
+        reason, t_fail = "", math.nan
+        for t in times:
+            try:
+                self.advance(float(t))
+            except SolverFailure as failure:
+                reason, t_fail = failure.reason, failure.t
+                break
+            done.append(self.t)
+            states.append(self._solver.y)
+            poses.append(self.pose)
+        wall = _time.perf_counter() - start
+        s = np.linspace(0.0, 1.0, self.options.points)
+        fields = self._fields(np.array(states), np.array(poses))
+        series = {k: fields.pop(k) for k in list(fields) if fields[k].ndim == 1}
+        attrs = {"model": self.model, **self.params.as_dict(), "points": self.options.points,
+                 "rtol": self.options.rtol, "atol_shape": self.options.atol_shape,
+                 "atol_motors": self.options.atol_motors, "t_end": t_end,
+                 "save_every": save_every, "status": "failed" if reason else "completed",
+                 "failure_reason": reason, "failure_time": t_fail, "wall_time_s": wall,
+                 **{f"solver_{k}": v for k, v in self.statistics().items()}}
+        return make_dataset(np.array(done), s, fields, attrs, series)
+
+    def _fields(self, states: np.ndarray, poses: np.ndarray) -> dict[str, np.ndarray]:
+        s = np.linspace(0.0, 1.0, self.options.points)
+        fields = self._adapter.fields(states, self.params, s)
+        if self.model == "decoupled":
+            theta0 = poses[:, 2]
+            fields["theta"] = fields["gamma"] + theta0[:, None]
+            x, y = fields.pop("x"), fields.pop("y")  # head frame -> lab frame
+            c, sn = np.cos(theta0)[:, None], np.sin(theta0)[:, None]
+            fields["x"] = poses[:, 0:1] + c * x - sn * y
+            fields["y"] = poses[:, 1:2] + sn * x + c * y
+            fields["x0"], fields["y0"], fields["theta0"] = poses[:, 0], poses[:, 1], theta0
+        return fields
+
+
+def simulate(model: str, params: MotorParams, t_end: float = 100.0, *,
+             options: SolverOptions = SolverOptions(), save_every: float = 0.01) -> xr.Dataset:
+    """Simulate ``model`` from the paper's start (t = 0) to ``t_end``; see :class:`Simulation`."""
+    return Simulation(model, params, options).run(t_end, save_every)
+
+
 def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
                 options: SolverOptions = SolverOptions(), save_every: float = 0.01,
                 initial: tuple[np.ndarray, np.ndarray] | None = None) -> xr.Dataset:
-    """Simulate the RD model from t = 0 to ``t_end`` (τ), saving every ``save_every``.
-
-    Returns a Dataset (see :mod:`flagella_gym.results`) with ``gamma``, ``n_plus``,
-    ``n_minus``, ``shear_rate`` and the head-frame centreline ``x``, ``y``.
-    """
-    times = output_times(t_end, save_every)
-    start = _time.perf_counter()
-    y0, yp0 = initial if initial is not None else rd.initial_state(params, options.points)
-    solver = rd_solver(params, options, y0, yp0)
-    done_times, states, reason, t_fail = collect(solver, times)
-    wall = _time.perf_counter() - start
-    fields = rd.unpack(states)
-    fields["shear_rate"] = rd.shear_rate(fields["gamma"], fields["n_plus"], fields["n_minus"],
-                                         params)
-    s = np.linspace(0.0, 1.0, options.points)
-    x, yy = head_frame_centreline(fields["gamma"], s)
-    attrs = {"model": "rd", **params.as_dict(), **_options_attrs(options),
-             "t_end": t_end, "save_every": save_every,
-             "status": "failed" if reason else "completed", "failure_reason": reason,
-             "failure_time": t_fail, "wall_time_s": wall,
-             **{f"solver_{k}": v for k, v in solver.statistics().items()}}
-    return make_dataset(done_times, s, {**fields, "x": x, "y": yy}, attrs)
+    """Simulate the RD model; ``initial`` = consistent (y, y') to start from instead."""
+    if initial is None:
+        return simulate("rd", params, t_end, options=options, save_every=save_every)
+    snap = Snapshot("rd", params, options, 0.0, initial[0], initial[1], np.zeros(3))
+    return Simulation.restore(snap).run(t_end, save_every)
 
 
-def _options_attrs(options: SolverOptions) -> dict:
-    return {"points": options.points, "rtol": options.rtol, "atol_shape": options.atol_shape,
-            "atol_motors": options.atol_motors}
+def rd_solver(params: MotorParams, options: SolverOptions = SolverOptions()) -> DAESolver:
+    """A bare IDA solver for the RD model at the paper's start (for low-level use)."""
+    return Simulation("rd", params, options)._solver

@@ -10,7 +10,7 @@ from flagella_gym.physics import rd
 from flagella_gym.physics.motors import equilibrium_bound_fraction
 from flagella_gym.physics.stability import (activity_for_epsilon, frequency_per_tau,
                                             growth_rate_per_tau)
-from flagella_gym.simulation import simulate_rd
+from flagella_gym.simulation import SolverOptions, simulate_rd
 
 MU, ETA, ZETA = 100.0, 0.14, 0.3
 
@@ -30,13 +30,15 @@ def test_no_feedback_modes_decay_at_the_diffusion_rate(k):
     assert measured == pytest.approx(expected, rel=0.01)
 
 
-def _near_onset(epsilon: float, t_end: float):
+def _near_onset(epsilon: float, t_end: float, options: SolverOptions = SolverOptions()):
     mu_a = activity_for_epsilon(epsilon, MU, ETA, ZETA)
-    return simulate_rd(MotorParams(mu=MU, mu_a=mu_a, eta=ETA, zeta=ZETA), t_end)
+    return simulate_rd(MotorParams(mu=MU, mu_a=mu_a, eta=ETA, zeta=ZETA), t_end,
+                       options=options)
 
 
 def test_below_onset_perturbations_decay_at_the_linear_rate():
-    ds = _near_onset(-0.1, 20.0)
+    # Amplitudes fall to 1e-6: tolerances well below that, so noise does not set the floor.
+    ds = _near_onset(-0.1, 20.0, SolverOptions(rtol=1e-8, atol_shape=1e-12, atol_motors=1e-12))
     t = ds["time"].values
     amp = np.abs(ds["gamma"].values).max(axis=1)
     window = (t >= 3) & (t <= 15)

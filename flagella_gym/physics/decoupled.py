@@ -1,0 +1,71 @@
+"""The decoupled swimmer: the RD beat in the head frame, moved as a rigid body by RFT.
+
+Valid where viscous moments barely shape the beat (the decoupling region, Sp ≈ 1): the shape
+γ(s, t) comes from the RD model, and the swimmer's translation U (of the base) and rotation Ω
+follow from zero total force and torque on head + flagellum under the same resistive-force
+theory and head drag as the chemoEH model.  Velocity of the flagellum at s:
+
+    u(s) = U + Ω ẑ × R(s) + w(s),   R(s) = ∫₀ˢ t ds',   w(s) = ∫₀ˢ γ_t ẑ × t ds'
+
+(θ = θ0 + γ, t = (cos θ, sin θ)).  Drag per length f = −Sp⁴ [(u·n) n + ½ (u·t) t]; the head
+(centre ε behind the base) feels −Sp_T (u_h·t0) t0 − Sp_N (u_h·n0) n0 and torque −Sp_Ω Ω.
+The balance is linear in (U, Ω): a 3 × 3 solve per time, vectorised over times.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import cumulative_trapezoid, trapezoid
+
+from ..parameters import SwimmerParams
+from .hydro import head_drag
+
+__all__ = ["rigid_body_velocity"]
+
+
+def _cross_z(a: np.ndarray) -> np.ndarray:
+    """ẑ × a for vectors along the last axis (2,)."""
+    return np.stack([-a[..., 1], a[..., 0]], axis=-1)
+
+
+def rigid_body_velocity(gamma: np.ndarray, gamma_t: np.ndarray, theta0: np.ndarray,
+                        params: SwimmerParams) -> tuple[np.ndarray, np.ndarray]:
+    """Base velocity U (..., 2) and rotation rate Ω (...) for shapes γ, γ_t of shape (..., m)."""
+    m = gamma.shape[-1]
+    s = np.linspace(0.0, 1.0, m)
+    theta = theta0[..., None] + gamma
+    tangent = np.stack([np.cos(theta), np.sin(theta)], axis=-1)       # (..., m, 2)
+    normal = _cross_z(tangent)
+    arm = cumulative_trapezoid(tangent, s, axis=-2, initial=0.0)      # R(s)
+    deform = cumulative_trapezoid(gamma_t[..., None] * normal, s, axis=-2, initial=0.0)
+    sp4 = params.sp**4
+    # Drag operator D v = −Sp⁴ [(v·n) n + ½ (v·t) t] as a 2 × 2 matrix per point.
+    drag = -sp4 * (normal[..., :, None] * normal[..., None, :]
+                   + 0.5 * tangent[..., :, None] * tangent[..., None, :])  # (..., m, 2, 2)
+    # Force/torque from each unknown: U_x, U_y (unit translations) and Ω (ẑ × R).
+    rot = _cross_z(arm)
+    basis = [np.broadcast_to(np.array([1.0, 0.0]), arm.shape),
+             np.broadcast_to(np.array([0.0, 1.0]), arm.shape), rot, deform]
+    forces = [np.einsum("...ij,...j->...i", drag, b) for b in basis]   # each (..., m, 2)
+
+    def moment(f: np.ndarray) -> np.ndarray:  # ∫ R × f ds about the base
+        return trapezoid(arm[..., 0] * f[..., 1] - arm[..., 1] * f[..., 0], s, axis=-1)
+
+    head = head_drag(params)
+    t0, n0 = tangent[..., 0, :], normal[..., 0, :]
+    head_op = -(head.tangential * t0[..., :, None] * t0[..., None, :]
+                + head.normal * n0[..., :, None] * n0[..., None, :])   # (..., 2, 2)
+    lever = -params.head_major * t0                                     # head centre − base
+    head_basis = [np.broadcast_to(np.array([1.0, 0.0]), t0.shape),
+                  np.broadcast_to(np.array([0.0, 1.0]), t0.shape), _cross_z(lever)]
+    a = np.zeros(gamma.shape[:-1] + (3, 3))
+    for col, (f, hb) in enumerate(zip(forces[:3], head_basis)):
+        fh = np.einsum("...ij,...j->...i", head_op, hb)
+        a[..., 0:2, col] = trapezoid(f, s, axis=-2) + fh
+        a[..., 2, col] = moment(f) + lever[..., 0] * fh[..., 1] - lever[..., 1] * fh[..., 0]
+    a[..., 2, 2] -= head.rotational
+    b = np.zeros(gamma.shape[:-1] + (3,))
+    b[..., 0:2] = -trapezoid(forces[3], s, axis=-2)
+    b[..., 2] = -moment(forces[3])
+    sol = np.linalg.solve(a, b[..., None])[..., 0]
+    return sol[..., 0:2], sol[..., 2]
