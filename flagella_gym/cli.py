@@ -49,6 +49,13 @@ def _add_motor_args(p: argparse.ArgumentParser) -> None:
                    help="constant detachment rate (switch sliding control off)")
 
 
+def _add_swimmer_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sp", type=float, default=1.0, help="sperm number Sp (default 1)")
+    p.add_argument("--head-major", type=float, help="head semi-major axis / L (0.077)")
+    p.add_argument("--head-minor", type=float, help="head semi-minor axis / L (0.048)")
+    p.add_argument("--flagellum-radius", type=float, help="flagellum radius / L (0.003)")
+
+
 def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--t-end", type=float, default=100.0, help="simulated time, τ (default 100)")
     p.add_argument("--points", type=int, default=101, help="arclength points (default 101)")
@@ -58,25 +65,31 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", help="also write kymographs to this PNG")
 
 
-def _motor_params(args: argparse.Namespace):
-    from .parameters import preset
-    changes = {k: getattr(args, k) for k in
-               ("mu", "mu_a", "eta", "zeta", "f_star", "lam", "curvature")
-               if getattr(args, k) is not None}
+def _model_params(args: argparse.Namespace):
+    """MotorParams (rd) or SwimmerParams from the preset and the given options."""
+    from .parameters import PRESETS, MotorParams, SwimmerParams
+    values = dict(PRESETS[args.preset])
+    names = ["mu", "mu_a", "eta", "zeta", "f_star", "lam", "curvature"]
+    if args.model != "rd":
+        names += ["sp", "head_major", "head_minor", "flagellum_radius"]
+    values.update({k: getattr(args, k) for k in names if getattr(args, k, None) is not None})
     if args.no_feedback:
-        changes["feedback"] = False
-    return preset(args.preset, **changes)
+        values["feedback"] = False
+    return (MotorParams if args.model == "rd" else SwimmerParams)(**values)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .analysis import summarize
+    from .analysis.swimming import swimming_measures
     from .plotting import plot_result
     from .results import save
-    from .simulation import SolverOptions, simulate_rd
-    params = _motor_params(args)
+    from .simulation import SolverOptions, simulate
+    params = _model_params(args)
     options = SolverOptions(points=args.points, rtol=args.rtol)
-    ds = simulate_rd(params, args.t_end, options=options, save_every=args.save_every)
+    ds = simulate(args.model, params, args.t_end, options=options, save_every=args.save_every)
     summary = summarize(ds)
+    if args.model != "rd" and ds.attrs["status"] == "completed":
+        summary["swimming"] = swimming_measures(ds)
     if args.out:
         save(ds, args.out)
         summary["out"] = os.path.abspath(args.out)
@@ -96,6 +109,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         report = {k: v for k, v in report.items() if k != "grid_sample"} | {
             "grid_sample": {k: v for k, v in report["grid_sample"].items() if k != "runs"}}
     _emit(report)
+    return 0
+
+
+def _cmd_bench_swimmer(args: argparse.Namespace) -> int:
+    from .bench.swimmer import run_swimmer_bench
+    _emit(run_swimmer_bench(t_end=args.t_end, log=(lambda *_: None) if args.json else print))
     return 0
 
 
@@ -134,10 +153,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="simulate a model and print a JSON summary")
     sim_models = sim.add_subparsers(dest="model", required=True)
-    rd_parser = sim_models.add_parser("rd", help="RD beat model (head frame)")
-    _add_motor_args(rd_parser)
-    _add_run_args(rd_parser)
-    rd_parser.set_defaults(func=_cmd_simulate)
+    for name, text in (("rd", "RD beat model (head frame)"),
+                       ("chemoeh", "chemoEH free swimmer (full elastohydrodynamics)"),
+                       ("decoupled", "RD beat moved as a rigid body by RFT (cheap)")):
+        model_parser = sim_models.add_parser(name, help=text)
+        _add_motor_args(model_parser)
+        if name != "rd":
+            _add_swimmer_args(model_parser)
+        _add_run_args(model_parser)
+        model_parser.set_defaults(func=_cmd_simulate)
 
     bench = sub.add_parser("bench", help="benchmarks against in-run baselines")
     bench_kinds = bench.add_subparsers(dest="kind", required=True)
@@ -149,6 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
     brd.add_argument("--baseline-budget", type=float, default=60.0,
                      help="wall-clock seconds a baseline grid run may take")
     brd.set_defaults(func=_cmd_bench)
+    bsw = bench_kinds.add_parser("swimmer", help="chemoEH, decoupled and RD cost of one run")
+    bsw.add_argument("--json", action="store_true", help="print only the JSON report")
+    bsw.add_argument("--t-end", type=float, default=60.0)
+    bsw.set_defaults(func=_cmd_bench_swimmer)
 
     plot = sub.add_parser("plot", help="kymographs and beat cycle of a saved result")
     plot.add_argument("result", help="netCDF file written by simulate --out")

@@ -18,6 +18,7 @@ from .models import MODEL_NAMES, ModelAdapter, adapter
 from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver, SolverFailure
 from .parameters import MotorParams, SwimmerParams, check_range
+from .physics import rd
 from .physics.decoupled import rigid_body_velocity
 from .results import make_dataset
 
@@ -194,17 +195,23 @@ class Simulation:
             return
         while self._solver.t < t - 1e-12:
             t_next = min(t, self._solver.t + self.body_dt)
-            before = self._body_velocity(self._solver.y, self._solver.yp, self._pose[2])
+            before = self._body_velocity(self._solver.y, self._pose[2])
             t_prev = self._solver.t
-            y, yp = self._solver.advance(t_next)
+            y, _ = self._solver.advance(t_next)
             dt = self._solver.t - t_prev
             theta_pred = self._pose[2] + dt * before[2]
-            after = self._body_velocity(y, yp, theta_pred)
+            after = self._body_velocity(y, theta_pred)
             self._pose += 0.5 * dt * (before + after)
 
-    def _body_velocity(self, y: np.ndarray, yp: np.ndarray, theta0: float) -> np.ndarray:
-        """(ẋ0, ẏ0, θ0_t) of the decoupled swimmer for RD state (y, y')."""
-        gamma, gamma_t = y[0::3], yp[0::3]
+    def _body_velocity(self, y: np.ndarray, theta0: float) -> np.ndarray:
+        """(ẋ0, ẏ0, θ0_t) of the decoupled swimmer for RD state y.
+
+        γ_t comes from the moment balance for y (exact for the model), not from IDA's y′,
+        which at an output time is the derivative of an interpolant and noticeably noisier.
+        """
+        f = rd.unpack(y)
+        gamma = f["gamma"]
+        gamma_t = rd.shear_rate(gamma, f["n_plus"], f["n_minus"], self.params)
         u, omega = rigid_body_velocity(gamma[None, :], gamma_t[None, :], np.array([theta0]),
                                        self.params)
         return np.array([u[0, 0], u[0, 1], omega[0]])
@@ -229,8 +236,14 @@ class Simulation:
 
     # -- snapshots ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
-        """A picklable copy of the current state."""
+        """A picklable copy of the current state.
+
+        IDA's step history cannot be saved, so a restored copy restarts IDA from (t, y, y').
+        The live solver restarts here too: the original and every copy restored from this
+        snapshot then continue bit-for-bit identically.
+        """
         y, yp = self.state
+        self._solver.restart(self.t, y, yp)
         return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose)
 
     @classmethod

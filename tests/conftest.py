@@ -17,3 +17,16 @@ from flagella_gym.simulation import simulate_rd  # noqa: E402
 def fitted_runs():
     """The paper's three fitted sets, 100 τ each from the paper's initial perturbation."""
     return {name: simulate_rd(preset(name), 100.0) for name in ("bull-sperm", "wild-type", "mbo2")}
+
+
+@pytest.fixture(scope="session")
+def bull_swimmers():
+    """Bull-sperm set at Sp = 1, 60 τ: chemoEH and decoupled, C = 0 and C = 0.2, and RD."""
+    from flagella_gym.parameters import SwimmerParams
+    from flagella_gym.simulation import simulate
+    runs = {"rd": simulate("rd", preset("bull-sperm"), 60.0)}
+    for model in ("chemoeh", "decoupled"):
+        for c in (0.0, 0.2):
+            params = SwimmerParams(**preset("bull-sperm", curvature=c).as_dict(), sp=1.0)
+            runs[model, c] = simulate(model, params, 60.0)
+    return runs
