@@ -88,6 +88,12 @@ def collect(solver: DAESolver, times: np.ndarray
     return np.array(done_times), np.array(states), "", math.nan
 
 
+def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
+    """Rotate the 2-vector ``v`` by ``angle`` (rad)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
 @dataclass(frozen=True)
 class Snapshot:
     """Everything needed to continue a simulation exactly where it was (picklable).
@@ -158,6 +164,7 @@ class Simulation:
                 y[2] = self._pose[2]
             y, yp = self._consistent(t, y, np.zeros_like(y), params)
         self._solver = _solver(self._adapter, params, options, t, y, yp)
+        self._body_cache: tuple[float, np.ndarray] | None = None
 
     # -- state -------------------------------------------------------------------------
     @property
@@ -193,18 +200,24 @@ class Simulation:
         if self.model != "decoupled":
             self._solver.advance(t)
             return
+        # Trapezoid rule on the pose.  The body-frame velocity depends on the shape only, so
+        # each sub-step evaluates it once and the next sub-step reuses it.
+        if self._body_cache is None or self._body_cache[0] != self._solver.t:
+            self._body_cache = (self._solver.t, self._body_velocity(self._solver.y))
         while self._solver.t < t - 1e-12:
-            t_next = min(t, self._solver.t + self.body_dt)
-            before = self._body_velocity(self._solver.y, self._pose[2])
-            t_prev = self._solver.t
-            y, _ = self._solver.advance(t_next)
+            t_prev, before = self._body_cache
+            y, _ = self._solver.advance(min(t, t_prev + self.body_dt))
+            after = self._body_velocity(y)
             dt = self._solver.t - t_prev
-            theta_pred = self._pose[2] + dt * before[2]
-            after = self._body_velocity(y, theta_pred)
-            self._pose += 0.5 * dt * (before + after)
+            theta_old = self._pose[2]
+            theta_new = theta_old + 0.5 * dt * (before[2] + after[2])
+            self._pose[:2] += 0.5 * dt * (_rotate(before[:2], theta_old)
+                                          + _rotate(after[:2], theta_new))
+            self._pose[2] = theta_new
+            self._body_cache = (self._solver.t, after)
 
-    def _body_velocity(self, y: np.ndarray, theta0: float) -> np.ndarray:
-        """(ẋ0, ẏ0, θ0_t) of the decoupled swimmer for RD state y.
+    def _body_velocity(self, y: np.ndarray) -> np.ndarray:
+        """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0).
 
         γ_t comes from the moment balance for y (exact for the model), not from IDA's y′,
         which at an output time is the derivative of an interpolant and noticeably noisier.
@@ -212,7 +225,7 @@ class Simulation:
         f = rd.unpack(y)
         gamma = f["gamma"]
         gamma_t = rd.shear_rate(gamma, f["n_plus"], f["n_minus"], self.params)
-        u, omega = rigid_body_velocity(gamma[None, :], gamma_t[None, :], np.array([theta0]),
+        u, omega = rigid_body_velocity(gamma[None, :], gamma_t[None, :], np.zeros(1),
                                        self.params)
         return np.array([u[0, 0], u[0, 1], omega[0]])
 
@@ -227,6 +240,7 @@ class Simulation:
         self._solver.restart(self.t, y, yp, self._adapter.pack_params(params,
                                                                       self.options.points))
         self.params = params
+        self._body_cache = None
 
     def _consistent(self, t: float, y: np.ndarray, yp: np.ndarray,
                     params: MotorParams) -> tuple[np.ndarray, np.ndarray]:

@@ -60,3 +60,28 @@ def test_bad_input_names_parameter_and_range():
     assert proc.returncode == 2
     assert "eta must be a finite number in (0, 1)" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("model", ["chemoeh", "decoupled"])
+def test_swimmer_simulate_command_contract(tmp_path, model):
+    out = tmp_path / f"{model}.nc"
+    proc = _cli("simulate", model, "--sp", "1.5", "--t-end", "4", "--save-every", "0.05",
+                "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["status"] == "completed" and "swimming" in summary
+    ds = load(out)
+    for name in ["gamma", "n_plus", "n_minus", "theta"] + (["N", "T"] if model == "chemoeh" else []):
+        assert ds[name].dims == ("time", "s")
+    for name in ("x0", "y0"):
+        assert ds[name].dims == ("time",)
+    assert ds.attrs["sp"] == 1.5
+    for key in ("head_major", "head_minor", "flagellum_radius"):
+        assert key in ds.attrs
+    # θ(0) is the head angle; the lab-frame centreline starts at the base point
+    np.testing.assert_allclose(ds["x"].values[:, 0], ds["x0"].values, atol=1e-12)
+
+
+def test_swimmer_bad_input_names_parameter():
+    proc = _cli("simulate", "chemoeh", "--sp", "-1", "--t-end", "1")
+    assert proc.returncode == 2 and "sp must be a finite number in (0, inf)" in proc.stderr

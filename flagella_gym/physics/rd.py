@@ -100,7 +100,7 @@ def shear_rate(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
     m = gamma.shape[-1]
     h = 1.0 / (m - 1)
     s = np.linspace(0.0, 1.0, m)
-    gss = np.empty_like(gamma)
+    gss = np.zeros_like(gamma)  # the base entry is unused (rate[0] = -γ0)
     gss[..., 1:-1] = (gamma[..., 2:] - 2.0 * gamma[..., 1:-1] + gamma[..., :-2]) / h**2
     gss[..., -1] = 2.0 * (gamma[..., -2] - gamma[..., -1] + h * params.curvature) / h**2
     drive = gss - params.mu * (gamma - params.curvature * s) + params.mu_a * (n_minus - n_plus)
