@@ -23,7 +23,7 @@ from .physics.decoupled import rigid_body_velocity
 from .results import make_dataset
 
 __all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
-           "rd_solver", "collect", "output_times"]
+           "rd_solver", "output_times"]
 
 
 @dataclass(frozen=True)
@@ -34,9 +34,9 @@ class SolverOptions:
         points: arclength nodes m (≥ 5); the paper uses 101.
         rtol: IDA relative tolerance, (0, 0.1).
         atol_shape: absolute tolerance on angles γ, θ (rad).
-        atol_motors: absolute tolerance on the bound fractions n±.  Motor populations switch
-            within ~1e-4 τ as a detachment front passes a node; controlling their error far
-            below what moves γ costs steps without changing the beat (see the bench).
+        atol_motors: absolute tolerance on the bound fractions n± (which range over
+            ~1e-3 … 0.5); tighter values cost steps without changing the limit cycle
+            (measured at the bull-sperm set: R² > 0.999999 against rtol 1e-9 references).
         atol_forces: absolute tolerance on algebraic unknowns (internal forces N, T and the
             chemoEH auxiliaries); they are excluded from the error test, so this only sets
             how tightly Newton converges them.
@@ -68,24 +68,6 @@ def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray
     check_range("save_every", save_every, low=0.0, high=t_end - t0, low_open=True)
     count = int(math.floor((t_end - t0) / save_every + 1e-9))
     return t0 + save_every * np.arange(1, count + 1)
-
-
-def collect(solver: DAESolver, times: np.ndarray
-            ) -> tuple[np.ndarray, np.ndarray, str, float]:
-    """Advance ``solver`` through ``times`` and stack the states, starting with the current one.
-
-    Returns (times_done (k+1,), states (k+1, N), failure reason or "", failure time or NaN);
-    a solver failure stops the collection but is not raised.
-    """
-    done_times, states = [solver.t], [solver.y]
-    for t in times:
-        try:
-            y, _ = solver.advance(float(t))
-        except SolverFailure as failure:
-            return np.array(done_times), np.array(states), failure.reason, failure.t
-        done_times.append(solver.t)
-        states.append(y.copy())
-    return np.array(done_times), np.array(states), "", math.nan
 
 
 def _rotate(v: np.ndarray, angle: float) -> np.ndarray:

@@ -16,13 +16,14 @@ enters every residual linearly.
 Banded layout.  The head couples to every node through θ0_t (in θ_t = γ_t + θ0_t) and through
 ∫N ds; both are made local with two auxiliary algebraic unknowns per node: Ω_i, a copy of
 θ0_t passed along the flagellum (Ω_i = Ω_{i−1}), and I_i = ∫_{s_i}^1 N ds accumulated from the
-tip (trapezoid rule).  Per node the unknowns are ``(γ, n+, n−, N, T, Ω, I)``; node 0 holds
-the head angle θ0 in the γ slot (γ(0) ≡ 0) and is preceded by the base position (x0, y0):
+tip (trapezoid rule).  Per node the unknowns are ``(Ω, n+, N, γ, T, n−, I)`` (see ``FIELDS``);
+node 0 holds the head angle θ0 in the γ slot (γ(0) ≡ 0) and is preceded by the base position:
 
-    y = [x0, y0, θ0, n+_0, n−_0, N_0, T_0, Ω_0, I_0, γ_1, n+_1, …, I_{m−1}]   (7m + 2 unknowns)
+    y = [x0, y0, Ω_0, n+_0, N_0, θ0, T_0, n−_0, I_0, Ω_1, n+_1, …, I_{m−1}]   (7m + 2 unknowns)
 
-Residual rows use the same slots, except the head block, whose nine equations are placed so
-that the two reaching node 2 (one-sided base derivatives) sit last; half-bandwidths (11, 13).
+Residual rows use the same slots (row k + G holds node k's moment balance, k + FN its normal
+kinematics, k + FT its inextensibility), except the head block, whose nine equations are placed
+so that the two reaching node 2 (one-sided base derivatives) sit last; half-bandwidths (9, 12).
 """
 
 from __future__ import annotations
@@ -37,12 +38,14 @@ from .motors import equilibrium_bound_fraction, motor_rates
 __all__ = ["NV", "HEAD", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
            "residual", "algebraic_mask", "motor_mask", "offset", "unpack", "initial_guess"]
 
-FIELDS = ("gamma", "n_plus", "n_minus", "N", "T", "omega_head", "moment_integral")
+#: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
+#: from the neighbouring nodes (γ, N, T) sit mid-block: half-bandwidths 9 inside, 12 at the head.
+FIELDS = ("omega_head", "n_plus", "N", "gamma", "T", "n_minus", "moment_integral")
 NV = len(FIELDS)
 HEAD = 2  # x0, y0 precede node 0
-G, NP, NM, FN, FT, W, I = range(NV)
-LOWER_BANDWIDTH = 11
-UPPER_BANDWIDTH = 13
+W, NP, FN, G, FT, NM, I = range(NV)
+LOWER_BANDWIDTH = 9
+UPPER_BANDWIDTH = 12
 
 (P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H, P_SP4, P_SPT, P_SPN,
  P_SPW, P_EPS) = range(14)
@@ -124,16 +127,16 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
     gs0 = (4.0 * _gamma(y, 1) - _gamma(y, 2)) / (2.0 * h)
     ns0 = (-3.0 * n0 + 4.0 * n1 - n2) / (2.0 * h)
     ts0 = (-3.0 * t0 + 4.0 * t1 - t2) / (2.0 * h)
+    dp, dm = motor_rates(y[k + NP], y[k + NM], 0.0, eta, f_star, zeta, feedback)
     r[0] = t0 - sp_t * v_t                                  # head drag, tangential
     r[1] = n0 - sp_n * (v_n - eps * w0)                     # head drag, normal
-    r[k + G] = i0 - y[k + NV + I] - 0.5 * h * (n0 + n1)     # ∫N ds, last trapezoid
-    dp, dm = motor_rates(y[k + NP], y[k + NM], 0.0, eta, f_star, zeta, feedback)
-    r[k + NP] = yp[k + NP] - dp
-    r[k + NM] = yp[k + NM] - dm
-    r[k + FN] = i0 + eps * n0 - sp_w * w0                   # torque on the head
-    r[k + FT] = w0 - yp[k + G]                              # Ω_0 = θ0_t
-    r[k + W] = sp4 * v_t - 2.0 * (ts0 - n0 * gs0)           # base moves with the flagellum
-    r[k + I] = sp4 * v_n - (ns0 + t0 * gs0)
+    r[2] = w0 - yp[k + G]                                   # Ω_0 = θ0_t
+    r[3] = yp[k + NP] - dp
+    r[4] = i0 + eps * n0 - sp_w * w0                        # torque on the head
+    r[5] = i0 - y[k + NV + I] - 0.5 * h * (n0 + n1)         # ∫N ds, last trapezoid
+    r[6] = yp[k + NM] - dm
+    r[7] = sp4 * v_n - (ns0 + t0 * gs0)                     # base moves with the flagellum
+    r[8] = sp4 * v_t - 2.0 * (ts0 - n0 * gs0)
 
 
 def algebraic_mask(points: int) -> np.ndarray:
