@@ -1,0 +1,1 @@
+"""Gymnasium environments built on the free-swimmer simulations (work in progress: fields)."""

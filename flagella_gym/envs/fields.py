@@ -1,0 +1,95 @@
+"""Chemoattractant fields in the plane, in units of the flagellum length L.
+
+Each field gives the concentration c(x) and its gradient ∇c(x) analytically, for points of
+shape (..., 2).  Concentrations are non-dimensional (peak or reference value 1).
+
+* :class:`PointSource` -- steady diffusion from a point source releasing at a constant rate
+  into 3D fluid, seen in the swimming plane: c = a / max(|x − x_s|, a), i.e. 1/r outside a
+  core of radius ``core`` (a) and 1 inside it (the source's own size).
+* :class:`GaussianBlob` -- c = exp(−|x − x_s|² / (2σ²)).
+* :class:`LinearGradient` -- c = 1 + g·(x − x_ref), clipped at 0; ``g`` a vector.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parameters import check_range
+
+__all__ = ["Field", "PointSource", "GaussianBlob", "LinearGradient"]
+
+
+class Field:
+    """Base class: subclasses implement :meth:`concentration` and :meth:`gradient`."""
+
+    def concentration(self, points: np.ndarray) -> np.ndarray:
+        """c at ``points`` (..., 2) -> (...)."""
+        raise NotImplementedError
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        """∇c at ``points`` (..., 2) -> (..., 2)."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class PointSource(Field):
+    """c = core / max(r, core), r the distance to ``source`` (L); ``core`` in (0, inf)."""
+
+    source: tuple[float, float] = (0.0, 0.0)
+    core: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_range("core", self.core, low=0.0, low_open=True)
+
+    def concentration(self, points: np.ndarray) -> np.ndarray:
+        r = np.linalg.norm(np.asarray(points, float) - self.source, axis=-1)
+        return self.core / np.maximum(r, self.core)
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        d = np.asarray(points, float) - self.source
+        r = np.linalg.norm(d, axis=-1, keepdims=True)
+        outside = r > self.core
+        # d/dx (a/r) = −a x / r³ outside the core, 0 inside.
+        return np.where(outside, -self.core * d / np.maximum(r, self.core) ** 3, 0.0)
+
+
+@dataclass(frozen=True)
+class GaussianBlob(Field):
+    """c = exp(−r²/(2 width²)) around ``source``; ``width`` (L) in (0, inf)."""
+
+    source: tuple[float, float] = (0.0, 0.0)
+    width: float = 5.0
+
+    def __post_init__(self) -> None:
+        check_range("width", self.width, low=0.0, low_open=True)
+
+    def concentration(self, points: np.ndarray) -> np.ndarray:
+        d = np.asarray(points, float) - self.source
+        return np.exp(-np.sum(d * d, axis=-1) / (2.0 * self.width**2))
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        d = np.asarray(points, float) - self.source
+        return -d / self.width**2 * self.concentration(points)[..., None]
+
+
+@dataclass(frozen=True)
+class LinearGradient(Field):
+    """c = max(0, 1 + g·(x − reference)); ``slope`` g in 1/L."""
+
+    slope: tuple[float, float] = (0.05, 0.0)
+    reference: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for k, v in enumerate(self.slope):
+            check_range(f"slope[{k}]", v)
+
+    def concentration(self, points: np.ndarray) -> np.ndarray:
+        d = np.asarray(points, float) - self.reference
+        return np.maximum(0.0, 1.0 + d @ np.asarray(self.slope, float))
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        positive = self.concentration(points) > 0.0
+        g = np.broadcast_to(np.asarray(self.slope, float), np.shape(points))
+        return np.where(positive[..., None], g, 0.0)
