@@ -1,0 +1,237 @@
+"""Shared machinery of the swimmer environments: actions, observations, stepping, rendering.
+
+A concrete env (:mod:`.swim`, :mod:`.chemotaxis`) adds its task: what it places at reset, its
+reward and its termination.  Units: lengths in L (flagellum length), time in τ.
+
+Actions (Box [-1, 1]^k, one entry per name in ``actions``, in this order):
+
+* ``activity``  -- μa = μa_base · activity_span^a   (log-scaled around the base value)
+* ``viscosity`` -- Sp = Sp_base · viscosity_span^a  (log-scaled)
+* ``asymmetry`` -- C = max_curvature · a            (static curvature; steers)
+
+Out-of-bound actions are clipped; NaN or inf raise ValueError.  Each action is held for
+``control_interval`` τ of simulated time.
+
+Observation (float32 Box, bounds ±5; egocentric -- no lab position):
+
+* γ at ``sensors`` points s = 1/K, 2/K, … 1, divided by 2 rad;
+* if ``observe_motors``: n⁺ and n⁻ at the same points (in [0, 1]);
+* if ``observe_params``: the action currently applied (in [-1, 1]);
+* task extras (chemotaxis: log concentration at the head and its change).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from ..numerics.ida import SolverFailure
+from ..parameters import SwimmerParams, check_range, preset
+from ..simulation import Simulation, SolverOptions
+from .limit_cycle import limit_cycle, place
+
+__all__ = ["SwimmerEnv", "ACTION_NAMES"]
+
+ACTION_NAMES = ("activity", "viscosity", "asymmetry")
+OBS_BOUND = 5.0
+
+
+def default_params() -> SwimmerParams:
+    """The bull-sperm set at Sp = 1 (the paper's decoupling region)."""
+    return SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+
+
+class SwimmerEnv(gym.Env):
+    """Base class; see the module docstring for actions and observations.
+
+    Args:
+        model: "chemoeh" (full elastohydrodynamics) or "decoupled" (RD beat + rigid body).
+        actions: names from ``ACTION_NAMES``.
+        control_interval: simulated time per step, τ, in (0, 50].
+        sensors: number K of γ sensors along the flagellum, ≥ 1.
+        observe_motors, observe_params: add n± / the applied action to the observation.
+        max_time: episode length in τ (then truncated).
+        params: base swimmer parameters (default: bull sperm, Sp = 1).
+        activity_span, viscosity_span: factors of the log-scaled ranges (> 1).
+        max_curvature: |C| at action ±1 (> 0).
+        points: arclength nodes of the solver (51 by default: beat R² > 0.999 against 201).
+        render_mode: None or "rgb_array".
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+
+    def __init__(self, model: str = "chemoeh", actions: Sequence[str] = ("activity",),
+                 control_interval: float = 0.5, sensors: int = 8, observe_motors: bool = False,
+                 observe_params: bool = True, max_time: float = 100.0,
+                 params: SwimmerParams | None = None, activity_span: float = 1.5,
+                 viscosity_span: float = 2.0, max_curvature: float = 0.5, points: int = 51,
+                 render_mode: str | None = None):
+        if model not in ("chemoeh", "decoupled"):
+            raise ValueError(f"model must be 'chemoeh' or 'decoupled', got {model!r}")
+        actions = tuple(actions)
+        if not actions or any(a not in ACTION_NAMES for a in actions) or len(set(actions)) < len(actions):
+            raise ValueError(f"actions must be distinct names from {ACTION_NAMES}, got {actions!r}")
+        check_range("control_interval", control_interval, low=0.0, high=50.0, low_open=True)
+        check_range("max_time", max_time, low=0.0, low_open=True)
+        if not isinstance(sensors, int) or sensors < 1:
+            raise ValueError(f"sensors must be an integer in [1, inf), got {sensors!r}")
+        check_range("activity_span", activity_span, low=1.0, low_open=True)
+        check_range("viscosity_span", viscosity_span, low=1.0, low_open=True)
+        check_range("max_curvature", max_curvature, low=0.0, low_open=True)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.model = model
+        self.action_names = actions
+        self.control_interval = float(control_interval)
+        self.sensors = sensors
+        self.observe_motors = observe_motors
+        self.observe_params = observe_params
+        self.max_time = float(max_time)
+        self.base_params = params or default_params()
+        self.activity_span, self.viscosity_span = activity_span, viscosity_span
+        self.max_curvature = max_curvature
+        self.options = SolverOptions(points=points)
+        self.render_mode = render_mode
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (len(actions),), np.float32)
+        size = sensors * (3 if observe_motors else 1) + (len(actions) if observe_params else 0)
+        size += self._extra_size()
+        self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (size,), np.float32)
+        s = np.linspace(0.0, 1.0, points)
+        self._sensor_index = np.rint(np.linspace(0, points - 1, sensors + 1)[1:]).astype(int)
+        self._s = s
+        self._sim: Simulation | None = None
+        self._action = np.zeros(len(actions))
+        self._last_obs = np.zeros(size, np.float32)
+        self._path: list[np.ndarray] = []
+
+    # -- task hooks (overridden by subclasses) -----------------------------------------
+    def _extra_size(self) -> int:
+        return 0
+
+    def _extra_obs(self) -> list[float]:
+        return []
+
+    def _on_reset(self) -> None:
+        """Place task objects (uses self.np_random)."""
+
+    def _reward(self, before: dict, after: dict) -> tuple[float, dict]:
+        raise NotImplementedError
+
+    def _terminated(self, after: dict) -> bool:
+        return False
+
+    def _out_of_bounds(self, after: dict) -> bool:
+        return False
+
+    # -- physics helpers ---------------------------------------------------------------
+    def physical_params(self, action: np.ndarray) -> SwimmerParams:
+        """Swimmer parameters for a (clipped) action vector."""
+        changes: dict[str, float] = {}
+        for name, a in zip(self.action_names, action):
+            if name == "activity":
+                changes["mu_a"] = self.base_params.mu_a * self.activity_span ** float(a)
+            elif name == "viscosity":
+                changes["sp"] = self.base_params.sp * self.viscosity_span ** float(a)
+            else:
+                changes["curvature"] = self.max_curvature * float(a)
+        return self.base_params.replace(**changes)
+
+    def head_state(self) -> dict:
+        """Head centre (2,), heading (rad, direction the head points), time."""
+        x0, y0, theta0 = self._sim.pose
+        eps = self.base_params.head_major
+        head = np.array([x0 - eps * math.cos(theta0), y0 - eps * math.sin(theta0)])
+        return {"head": head, "heading": theta0 + math.pi, "time": self._sim.t}
+
+    def _observation(self) -> np.ndarray:
+        f = self._sim.fields()
+        parts = [f["gamma"][self._sensor_index] / 2.0]
+        if self.observe_motors:
+            parts += [f["n_plus"][self._sensor_index], f["n_minus"][self._sensor_index]]
+        if self.observe_params:
+            parts.append(self._action)
+        parts.append(np.asarray(self._extra_obs(), float))
+        obs = np.clip(np.concatenate(parts), -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        return obs
+
+    # -- Gymnasium API -----------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        cycle = limit_cycle(self.model, self.base_params, self.options)
+        phase = int(self.np_random.integers(len(cycle.snapshots)))
+        heading = float(self.np_random.uniform(-math.pi, math.pi))
+        snap = place(cycle.snapshots[phase], 0.0, 0.0, heading)
+        self._sim = Simulation.restore(snap)
+        self._t0 = self._sim.t
+        self._action = np.zeros(len(self.action_names))
+        self._on_reset()
+        self._path = [self.head_state()["head"]]
+        self._last_obs = self._observation()
+        return self._last_obs.copy(), self._info(self.head_state(), solver_failed=False)
+
+    def step(self, action):
+        action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        action = np.clip(action, -1.0, 1.0)
+        before = self.head_state()
+        failed, reason = False, ""
+        try:
+            if not np.array_equal(action, self._action):
+                self._sim.set_params(self.physical_params(action))
+            self._action = action
+            self._sim.advance(self._sim.t + self.control_interval)
+        except (SolverFailure, RuntimeError) as exc:  # includes inconsistent restarts
+            failed, reason = True, str(exc)
+        if failed:
+            info = self._info(before, solver_failed=True)
+            info["failure_reason"] = reason
+            return self._last_obs.copy(), 0.0, False, True, info
+        after = self.head_state()
+        self._path.append(after["head"])
+        reward, terms = self._reward(before, after)
+        obs = self._observation()
+        if not np.all(np.isfinite(obs)):  # never hand out NaN: end the episode instead
+            info = self._info(after, solver_failed=True)
+            info["failure_reason"] = "non-finite observation"
+            return self._last_obs.copy(), 0.0, False, True, info
+        self._last_obs = obs
+        terminated = self._terminated(after)
+        truncated = (not terminated) and (self._sim.t - self._t0 >= self.max_time - 1e-9
+                                          or self._out_of_bounds(after))
+        info = self._info(after, solver_failed=False)
+        info["reward_terms"] = terms
+        info["speed"] = float(np.linalg.norm(after["head"] - before["head"])) / self.control_interval
+        return obs.copy(), float(reward), bool(terminated), bool(truncated), info
+
+    def _info(self, state: dict, solver_failed: bool) -> dict[str, Any]:
+        params = self._sim.params
+        return {"head_position": state["head"].copy(), "heading": state["heading"],
+                "time": state["time"] - self._t0, "mu_a": params.mu_a, "sp": params.sp,
+                "curvature": params.curvature, "solver_failed": solver_failed,
+                # wall time left out: info must be reproducible for a given seed
+                "solver": {k: v for k, v in self._sim.statistics().items()
+                           if k != "wall_time_s"}}
+
+    # -- pickling: IDA objects do not pickle, the simulation travels as a snapshot -------
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        if self._sim is not None:
+            state["_sim"] = self._sim.snapshot()
+        return state
+
+    def __setstate__(self, state):
+        sim = state["_sim"]
+        self.__dict__.update(state)
+        if sim is not None:
+            self._sim = Simulation.restore(sim)
+
+    # -- rendering ---------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .render import render_frame
+        return render_frame(self)
