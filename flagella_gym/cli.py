@@ -118,6 +118,12 @@ def _cmd_bench_swimmer(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_env(args: argparse.Namespace) -> int:
+    from .bench.env import run_env_bench
+    _emit(run_env_bench(steps=args.steps, log=(lambda *_: None) if args.json else print))
+    return 0
+
+
 def _cmd_plot(args: argparse.Namespace) -> int:
     from .plotting import plot_result
     from .results import load
@@ -177,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     bsw.add_argument("--json", action="store_true", help="print only the JSON report")
     bsw.add_argument("--t-end", type=float, default=60.0)
     bsw.set_defaults(func=_cmd_bench_swimmer)
+    benv = bench_kinds.add_parser("env", help="env steps/s and overhead over the raw solver")
+    benv.add_argument("--json", action="store_true", help="print only the JSON report")
+    benv.add_argument("--steps", type=int, default=100)
+    benv.set_defaults(func=_cmd_bench_env)
 
     plot = sub.add_parser("plot", help="kymographs and beat cycle of a saved result")
     plot.add_argument("result", help="netCDF file written by simulate --out")
