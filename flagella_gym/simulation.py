@@ -227,6 +227,11 @@ class Simulation:
     def _consistent(self, t: float, y: np.ndarray, yp: np.ndarray,
                     params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
         a = self._adapter
+        # Bound fractions may sit a tolerance below 0; IDA's n ≥ 0 constraint rejects such a
+        # restart state, so clip them (a change far below the solver's own error).
+        y = y.copy()
+        motors = a.motor_mask(self.options.points)
+        y[motors] = np.maximum(y[motors], 0.0)
         return consistent_state(a.residual, a.pack_params(params, self.options.points), t, y,
                                 yp, a.algebraic_mask(self.options.points), a.lband, a.uband)
 

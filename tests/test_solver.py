@@ -52,3 +52,15 @@ def test_failure_is_reported_not_raised_by_simulate():
     assert np.isfinite(ds["gamma"].values).all()
     with pytest.raises(SolverFailure):
         rd_solver(preset("bull-sperm"), SolverOptions(max_steps=3)).advance(10.0)
+
+
+def test_restart_accepts_bound_fractions_a_tolerance_below_zero():
+    # IDA can leave n± at -1e-9 after a step; a restart or restore from there must work.
+    params = preset("notebook")
+    solver = rd_solver(params)
+    solver.advance(1.0)
+    y, yp = solver.y, solver.yp
+    y[1] = -1e-9  # n+ at the base node
+    solver.restart(solver.t, y, yp)
+    solver.advance(2.0)
+    assert solver.y[1] >= 0.0

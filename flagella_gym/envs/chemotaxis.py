@@ -21,7 +21,8 @@ Egocentric: no position or bearing of the source.
 
 ## Starting state
 Cached limit-cycle state at a random beat phase, head at the origin, random heading; the source
-at a random bearing and a distance drawn from ``source_distance`` (L).
+at a random bearing and a distance drawn from ``source_distance`` (L).  The bull-sperm swimmer
+makes ~0.027 L/τ, so the defaults (2-4 L, ``max_time`` 400 τ) leave room to search.
 
 ## Episode end
 Terminated when the head is within ``source_radius`` of the source (not for ``"linear"``).
@@ -30,8 +31,8 @@ Truncated after ``max_time`` τ, beyond ``domain_radius`` from the start, or on 
 
 ## Arguments
 ``gym.make("flagella_gym/Chemotaxis-v0", model=..., field="point"|"gaussian"|"linear",
-source_distance=(6, 10), source_radius=1.0, domain_radius=30.0, success_bonus=10.0,
-energy_cost=0.0, **base_options)``.
+source_distance=(2, 4), source_radius=0.5, domain_radius=15.0, success_bonus=10.0,
+energy_cost=0.0, max_time=400.0, **base_options)``.
 """
 
 from __future__ import annotations
@@ -52,10 +53,10 @@ FIELD_KINDS = ("point", "gaussian", "linear")
 class ChemotaxisEnv(SwimmerEnv):
     """Reach the chemoattractant source (see module docstring)."""
 
-    def __init__(self, field: str = "point", source_distance: tuple[float, float] = (6.0, 10.0),
-                 source_radius: float = 1.0, domain_radius: float = 30.0,
+    def __init__(self, field: str = "point", source_distance: tuple[float, float] = (2.0, 4.0),
+                 source_radius: float = 0.5, domain_radius: float = 15.0,
                  success_bonus: float = 10.0, energy_cost: float = 0.0,
-                 actions=("activity", "asymmetry"), **kwargs):
+                 actions=("activity", "asymmetry"), max_time: float = 400.0, **kwargs):
         if field not in FIELD_KINDS:
             raise ValueError(f"field must be one of {FIELD_KINDS}, got {field!r}")
         lo, hi = source_distance
@@ -70,7 +71,7 @@ class ChemotaxisEnv(SwimmerEnv):
         self.success_bonus, self.energy_cost = success_bonus, energy_cost
         self.field: Field = PointSource()
         self.source = np.zeros(2)
-        super().__init__(actions=actions, **kwargs)
+        super().__init__(actions=actions, max_time=max_time, **kwargs)
 
     def _extra_size(self) -> int:
         return 2

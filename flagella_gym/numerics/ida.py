@@ -95,6 +95,8 @@ class DAESolver:
             residual(t, y, yp, r, self.params)
             return 0
 
+        self._nonnegative = nonnegative
+        y0 = self._clip(np.array(y0, dtype=float))
         constraints = {}
         if nonnegative is not None:
             # Full-length constraints_type (scikits-odes 3.0 mishandles constraints_idx).
@@ -118,6 +120,13 @@ class DAESolver:
                             self.stats.wall_time_s, dict(self.stats.extra))
         stats.add_counters(ida_counters(self._ida, self._n))
         return stats.as_dict()
+
+    def _clip(self, y: np.ndarray) -> np.ndarray:
+        """Clip constrained unknowns at 0: IDA may leave them a tolerance below, but rejects
+        such a state when (re)initialised."""
+        if self._nonnegative is not None:
+            y[self._nonnegative] = np.maximum(y[self._nonnegative], 0.0)
+        return y
 
     @property
     def y(self) -> np.ndarray:
@@ -156,7 +165,7 @@ class DAESolver:
         if params is not None:
             self.params[:] = params
         self.stats.add_counters(ida_counters(self._ida, self._n))
-        self._y[:] = y
+        self._y[:] = self._clip(np.array(y, dtype=float))
         self._yp[:] = yp
         # reinit_IC wraps the arrays it is given without copying until IDAReInit runs,
         # so pass private copies.
