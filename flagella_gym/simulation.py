@@ -245,6 +245,7 @@ class Simulation:
         """
         y, yp = self.state
         self._solver.restart(self.t, y, yp)
+        self._body_cache = None  # recomputed from the restarted state, as a restored copy does
         return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose)
 
     @classmethod
