@@ -18,7 +18,7 @@ from .models import MODEL_NAMES, ModelAdapter, adapter
 from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver, SolverFailure
 from .parameters import MotorParams, SwimmerParams, check_range
-from .physics import rd
+from .physics import chemoeh, rd
 from .physics.decoupled import rigid_body_velocity
 from .results import make_dataset
 
@@ -143,7 +143,7 @@ class Simulation:
             y = self._adapter.start(params, options.points)
             if model == "chemoeh":
                 y[0], y[1] = self._pose[0], self._pose[1]
-                y[2] = self._pose[2]
+                y[chemoeh.THETA0] = self._pose[2]
             y, yp = self._consistent(t, y, np.zeros_like(y), params)
         self._solver = _solver(self._adapter, params, options, t, y, yp)
         self._body_cache: tuple[float, np.ndarray] | None = None
@@ -164,7 +164,7 @@ class Simulation:
         """Base position and head angle (x0, y0, θ0), shape (3,)."""
         if self.model == "chemoeh":
             y = self._solver.y
-            return np.array([y[0], y[1], y[2]])
+            return np.array([y[0], y[1], y[chemoeh.THETA0]])
         return self._pose.copy()
 
     def fields(self) -> dict[str, np.ndarray]:

@@ -35,7 +35,7 @@ def test_placing_a_chemoeh_state_is_a_rigid_motion():
     sim = Simulation("chemoeh", params)
     sim.advance(4.0)
     snap = sim.snapshot()
-    moved = Simulation.restore(place(snap, 3.0, -2.0, snap.y[5] + 0.7))
+    moved = Simulation.restore(place(snap, 3.0, -2.0, sim.pose[2] + 0.7))
     start, start_moved = sim.pose, moved.pose
     sim.advance(6.0)
     moved.advance(6.0)

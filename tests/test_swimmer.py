@@ -138,3 +138,13 @@ def test_swimmer_viscosity_trend():
     assert h[0] == pytest.approx(2.6e-4, rel=0.2) and h[1] == pytest.approx(0.021, rel=0.2)
     assert h[1] < 0.05 < h[2]  # the 5 % line lies between Sp 3 and 5
     assert v == pytest.approx([0.0265, 0.0262, 0.0248], rel=0.03)
+
+
+def test_chemoeh_pose_is_base_point_and_head_angle():
+    params = SwimmerParams(**preset("bull-sperm").as_dict())
+    sim = Simulation("chemoeh", params, pose=(1.0, -2.0, 0.5))
+    np.testing.assert_allclose(sim.pose, [1.0, -2.0, 0.5])
+    sim.advance(1.0)
+    f = sim.fields()
+    np.testing.assert_allclose(sim.pose, [f["x0"], f["y0"], f["theta0"]])
+    assert f["theta"][0] == pytest.approx(sim.pose[2])

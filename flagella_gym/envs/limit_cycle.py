@@ -105,7 +105,7 @@ def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
     if snapshot.model != "chemoeh":
         return dataclasses.replace(snapshot, pose=np.array([x, y, heading]))
     state, rate = snapshot.y.copy(), snapshot.yp.copy()
-    theta_slot = chemoeh.offset(0) + chemoeh.G
+    theta_slot = chemoeh.THETA0
     turn = heading - state[theta_slot]
     c, s = np.cos(turn), np.sin(turn)
     state[0], state[1] = x, y

@@ -35,8 +35,9 @@ from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates
 
-__all__ = ["NV", "HEAD", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
-           "residual", "algebraic_mask", "motor_mask", "offset", "unpack", "initial_guess"]
+__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
+           "pack_params", "residual", "algebraic_mask", "motor_mask", "offset", "unpack",
+           "initial_guess"]
 
 #: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
 #: from the neighbouring nodes (γ, N, T) sit mid-block: half-bandwidths 9 inside, 12 at the head.
@@ -46,6 +47,8 @@ HEAD = 2  # x0, y0 precede node 0
 W, NP, FN, G, FT, NM, I = range(NV)
 LOWER_BANDWIDTH = 9
 UPPER_BANDWIDTH = 12
+#: Index in y of the head angle θ0 (node 0's γ slot); x0, y0 are y[0], y[1].
+THETA0 = HEAD + G
 
 (P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H, P_SP4, P_SPT, P_SPN,
  P_SPW, P_EPS) = range(14)
