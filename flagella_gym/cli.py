@@ -63,6 +63,7 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--save-every", type=float, default=0.01, help="output interval, τ")
     p.add_argument("--out", help="write the result to this netCDF file")
     p.add_argument("--plot", help="also write kymographs to this PNG")
+    p.add_argument("--rerun", metavar="FILE.rrd", help="also write a rerun recording")
 
 
 def _model_params(args: argparse.Namespace):
@@ -96,8 +97,31 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.plot:
         plot_result(ds, args.plot)
         summary["plot"] = os.path.abspath(args.plot)
+    if args.rerun:
+        from .recording import record_result
+        record_result(ds, args.rerun)
+        summary["rerun"] = os.path.abspath(args.rerun)
     _emit(summary)
     return 0 if ds.attrs["status"] == "completed" else 1
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import shutil
+    import subprocess
+    if not os.path.isfile(args.file):
+        raise ValueError(f"file: no such recording {args.file!r}")
+    viewer = shutil.which("rerun") or os.path.join(os.path.dirname(sys.executable), "rerun")
+    if not os.path.exists(viewer):
+        print("the rerun viewer is not installed here; install rerun-sdk (pip install "
+              f"'rerun-sdk==0.41.*') and run: rerun {args.file}", file=sys.stderr)
+        return 1
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            or sys.platform in ("darwin", "win32")):
+        print(f"no display here: copy {args.file} to a machine with a screen and run "
+              f"`rerun {os.path.basename(args.file)}`, or open it at https://rerun.io/viewer "
+              "(version 0.41)", file=sys.stderr)
+        return 1
+    return subprocess.call([viewer, args.file])
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -192,6 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="netCDF file written by simulate --out")
     plot.add_argument("--out", required=True, help="PNG to write")
     plot.set_defaults(func=_cmd_plot)
+
+    view = sub.add_parser("view", help="open a .rrd recording in the rerun viewer")
+    view.add_argument("file", help=".rrd file written by simulate --rerun, demo or RecordEpisode")
+    view.set_defaults(func=_cmd_view)
 
     demo = sub.add_parser("demo", help="the main job: simulate, summarise, draw")
     demo.add_argument("--out", default="demo-output", help="folder for the outputs")

@@ -13,6 +13,13 @@ from flagella_gym.parameters import preset  # noqa: E402
 from flagella_gym.simulation import simulate_rd  # noqa: E402
 
 
+@pytest.fixture(autouse=True)
+def _limit_cycle_cache(tmp_path_factory, monkeypatch):
+    # One limit-cycle cache for the whole test session (computed once per model), never the
+    # user's own cache.
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+
+
 @pytest.fixture(scope="session")
 def fitted_runs():
     """The paper's three fitted sets, 100 τ each from the paper's initial perturbation."""

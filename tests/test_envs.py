@@ -13,12 +13,6 @@ import flagella_gym  # noqa: F401  (registers the ids)
 IDS = ["flagella_gym/Swim-v0", "flagella_gym/Chemotaxis-v0"]
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path_factory, monkeypatch):
-    # One limit-cycle cache for the whole test session (computed once per model).
-    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
-
-
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
 def test_api_checkers(env_id, model):

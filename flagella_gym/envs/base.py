@@ -146,6 +146,16 @@ class SwimmerEnv(gym.Env):
         head = np.array([x0 - eps * math.cos(theta0), y0 - eps * math.sin(theta0)])
         return {"head": head, "heading": theta0 + math.pi, "time": self._sim.t}
 
+    def swimmer_fields(self) -> dict[str, np.ndarray]:
+        """The current state along the flagellum, arrays (m,): ``s``, lab centreline ``x``,
+        ``y`` (L), ``gamma`` (rad, head frame), ``n_plus``, ``n_minus``."""
+        f = self._sim.fields()
+        return {"s": self._s, **{k: f[k] for k in ("x", "y", "gamma", "n_plus", "n_minus")}}
+
+    def head_path(self) -> list[np.ndarray]:
+        """Head centres (2,) at every step of the episode so far, L."""
+        return list(self._path)
+
     def _observation(self) -> np.ndarray:
         f = self._sim.fields()
         parts = [f["gamma"][self._sensor_index] / 2.0]

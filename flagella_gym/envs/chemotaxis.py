@@ -6,7 +6,8 @@ concentration at its head.  A symmetric beat swims straight, so steering needs t
 action (static curvature C); the default actions are ``("activity", "asymmetry")``.
 
 ## Action space
-``Box(-1, 1, (k,), float32)``; default μa = μa_base·1.5^a0, C = 0.5·a1.
+``Box(-1, 1, (k,), float32)``; default μa = μa_base·1.5^a0, C = 1.0·a1 (``max_curvature`` 1:
+at C = ±1 the bull-sperm swimmer turns at ≈ 0.05 rad/τ, a path radius of ≈ 0.5 L).
 
 ## Observation space
 ``Box(-5, 5, (n,), float32)``: γ/2 at ``sensors`` points, optionally n±, the applied action,
@@ -32,7 +33,7 @@ Truncated after ``max_time`` τ, beyond ``domain_radius`` from the start, or on 
 ## Arguments
 ``gym.make("flagella_gym/Chemotaxis-v0", model=..., field="point"|"gaussian"|"linear",
 source_distance=(2, 4), source_radius=0.5, domain_radius=15.0, success_bonus=10.0,
-energy_cost=0.0, max_time=400.0, **base_options)``.
+energy_cost=0.0, max_time=400.0, max_curvature=1.0, **base_options)``.
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ class ChemotaxisEnv(SwimmerEnv):
     def __init__(self, field: str = "point", source_distance: tuple[float, float] = (2.0, 4.0),
                  source_radius: float = 0.5, domain_radius: float = 15.0,
                  success_bonus: float = 10.0, energy_cost: float = 0.0,
-                 actions=("activity", "asymmetry"), max_time: float = 400.0, **kwargs):
+                 actions=("activity", "asymmetry"), max_time: float = 400.0,
+                 max_curvature: float = 1.0, **kwargs):
         if field not in FIELD_KINDS:
             raise ValueError(f"field must be one of {FIELD_KINDS}, got {field!r}")
         lo, hi = source_distance
@@ -71,7 +73,7 @@ class ChemotaxisEnv(SwimmerEnv):
         self.success_bonus, self.energy_cost = success_bonus, energy_cost
         self.field: Field = PointSource()
         self.source = np.zeros(2)
-        super().__init__(actions=actions, max_time=max_time, **kwargs)
+        super().__init__(actions=actions, max_time=max_time, max_curvature=max_curvature, **kwargs)
 
     def _extra_size(self) -> int:
         return 2
