@@ -157,23 +157,94 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .analysis import summarize
-    from .parameters import preset
-    from .plotting import plot_result
-    from .results import save
-    from .simulation import simulate_rd
-    os.makedirs(args.out, exist_ok=True)
-    print("RD beat at the bull-sperm set (μ 100, μa 2000, η 0.34, ζ 0.6), "
-          f"{args.t_end:g} τ from the paper's initial perturbation ...", flush=True)
-    ds = simulate_rd(preset("bull-sperm"), args.t_end)
-    nc, png = os.path.join(args.out, "demo_rd.nc"), os.path.join(args.out, "demo_rd.png")
-    save(ds, nc)
-    plot_result(ds, png)
-    summary = summarize(ds) | {"out": os.path.abspath(nc), "plot": os.path.abspath(png)}
-    print(f"period {summary['period']:.3f} τ, tip amplitude {summary['tip_amplitude']:.3f} rad, "
-          f"wave {summary['wave_direction']}, {summary['solver'].get('steps', '?')} IDA steps "
-          f"in {summary['wall_time_s']:.1f} s; wrote {nc} and {png}", flush=True)
+    from .demo import run_demo
+    _emit(run_demo(args.out, model=args.model, seed=args.seed))
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import dataclasses
+    from .sweeps import load_spec, run_sweep
+    spec = load_spec(args.spec)
+    if args.output:
+        spec = dataclasses.replace(spec, output=args.output)
+    _emit(run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                    progress=not args.no_progress))
+    return 0
+
+
+def _cmd_bench_sweep(args: argparse.Namespace) -> int:
+    from .bench.sweep import run_sweep_bench
+    _emit(run_sweep_bench(sample=args.sample, seed=args.seed,
+                          log=(lambda *_: None) if args.json else print))
+    return 0
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    from .analysis.fitting import fit
+    from .analysis.waveforms import load_mode
+    from .sweeps import SweepStore
+    if not os.path.isdir(args.sweep):
+        raise ValueError(f"sweep: no sweep store at {args.sweep!r} (run `flagella-gym sweep`)")
+    data = load_mode(args.data, cell=args.cell, fps=args.fps)
+    result = fit(data, SweepStore(args.sweep), refine_fit=args.refine,
+                 max_evaluations=args.max_evaluations)
+    summary = {"params": result.params, "r2": result.r2, "epsilon": result.epsilon,
+               "tau_seconds": result.tau_seconds, "data_frequency_hz": data.omega / 2 / math.pi,
+               "grid_best": result.grid_best, "refined": args.refine,
+               "evaluations": result.evaluations}
+    if args.plot:
+        from .plotting import plot_fit
+        title = ", ".join(f"{k} = {v:.4g}" for k, v in result.params.items())
+        plot_fit(data.on(result.s), result.s, result.model_mode, args.plot,
+                 title=f"{title}; R² = {result.r2:.3f}")
+        summary["plot"] = os.path.abspath(args.plot)
     _emit(summary)
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    import dataclasses
+    import time
+    from .agents.training import SHIPPED_CONFIG, TrainConfig, train
+    base = SHIPPED_CONFIG if args.config == "shipped" else TrainConfig()
+    env_kwargs = dict(base.env_kwargs)
+    if args.model:
+        env_kwargs["model"] = args.model
+    changes = {"env_kwargs": env_kwargs, **{k: v for k, v in (
+        ("total_timesteps", args.timesteps), ("n_envs", args.n_envs), ("seed", args.seed),
+        ("algorithm", args.algorithm)) if v is not None}}
+    if args.algorithm == "sac" and base.algorithm != "sac":
+        changes["hyperparams"] = {}  # PPO's rollout settings mean nothing to SAC
+    config = dataclasses.replace(base, **changes)
+    start = time.perf_counter()
+    path = train(config, args.out, progress=not args.no_progress)
+    _emit({"model": os.path.abspath(path), "config": dataclasses.asdict(config),
+           "wall_time_s": time.perf_counter() - start})
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from .agents.evaluation import compare_policies, format_table, summarize_outcomes
+    from .agents.training import SHIPPED_POLICY, config_from_json
+    policy = args.policy or SHIPPED_POLICY
+    if not os.path.exists(policy):
+        raise ValueError(f"policy: no trained model at {policy!r} (train one with "
+                         "`flagella-gym train`)")
+    config = config_from_json(os.path.join(os.path.dirname(policy), "config.json"))
+    env_kwargs = dict(config.env_kwargs, model=args.model)
+    policies = {"shipped": ("shipped", policy), "scripted": ("scripted", None),
+                "random": ("random", args.seed)}
+    results = compare_policies(policies, config.env_id, env_kwargs, args.episodes, args.seed,
+                               workers=args.workers, progress=not args.json)
+    table = {name: summarize_outcomes(out) for name, out in results.items()}
+    if not args.json:
+        print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}")
+        print(format_table(table))
+    if args.plot:
+        from .agents.plots import plot_evaluation
+        plot_evaluation(results, args.plot, title=f"{args.model}, {args.episodes} seeds")
+    _emit(table)
     return 0
 
 
@@ -212,6 +283,23 @@ def build_parser() -> argparse.ArgumentParser:
     benv.add_argument("--steps", type=int, default=100)
     benv.set_defaults(func=_cmd_bench_env)
 
+    bsweep = bench_kinds.add_parser("sweep", help="paper-grid sample on Dask, 1 and 2 workers")
+    bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
+    bsweep.add_argument("--sample", type=int, default=8, help="paper-grid runs per measurement")
+    bsweep.add_argument("--seed", type=int, default=0)
+    bsweep.set_defaults(func=_cmd_bench_sweep)
+
+    sweep = sub.add_parser("sweep", help="a parameter grid on Dask, resumable")
+    sweep.add_argument("spec", help="TOML spec, or a preset: paper-mu10, paper-mu100")
+    sweep.add_argument("--out", required=True, help="store folder (resumes if present)")
+    sweep.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                       help="worker processes of the embedded cluster")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    sweep.add_argument("--output", choices=("mode", "arrays"),
+                       help="store fundamental modes + measures (default) or full arrays")
+    sweep.add_argument("--no-progress", action="store_true")
+    sweep.set_defaults(func=_cmd_sweep)
+
     plot = sub.add_parser("plot", help="kymographs and beat cycle of a saved result")
     plot.add_argument("result", help="netCDF file written by simulate --out")
     plot.add_argument("--out", required=True, help="PNG to write")
@@ -221,9 +309,44 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("file", help=".rrd file written by simulate --rerun, demo or RecordEpisode")
     view.set_defaults(func=_cmd_view)
 
-    demo = sub.add_parser("demo", help="the main job: simulate, summarise, draw")
+    fitp = sub.add_parser("fit", help="fit a measured beat: rank an RD sweep by R², refine")
+    fitp.add_argument("data", help="waveform (.npz/.csv/.mat) or first-mode file; layouts in "
+                      "flagella_gym/analysis/waveforms.py")
+    fitp.add_argument("--sweep", required=True, help="store of an RD sweep")
+    fitp.add_argument("--refine", action="store_true", help="Nelder–Mead over μa, η, ζ")
+    fitp.add_argument("--max-evaluations", type=int, default=30)
+    fitp.add_argument("--cell", type=int, default=0, help="MAT cell array index (0-based)")
+    fitp.add_argument("--fps", type=float, default=90.0, help="MAT frame rate (frames/s)")
+    fitp.add_argument("--plot", help="write data vs fit PNG")
+    fitp.set_defaults(func=_cmd_fit)
+
+    tr = sub.add_parser("train", help="train an SB3 agent (PPO by default) on Chemotaxis-v0")
+    tr.add_argument("--out", default="runs/chemotaxis-ppo", help="run folder (resumes if present)")
+    tr.add_argument("--config", choices=("shipped", "default"), default="shipped",
+                    help="start from the shipped policy's configuration (default)")
+    tr.add_argument("--model", choices=("decoupled", "chemoeh"), help="swimmer model")
+    tr.add_argument("--algorithm", choices=("ppo", "sac"))
+    tr.add_argument("--timesteps", type=int, help="total env steps")
+    tr.add_argument("--n-envs", type=int, help="SubprocVecEnv workers")
+    tr.add_argument("--seed", type=int)
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_cmd_train)
+
+    ev = sub.add_parser("evaluate", help="shipped policy vs scripted vs random, same seeds")
+    ev.add_argument("--episodes", type=int, default=50)
+    ev.add_argument("--seed", type=int, default=10_000, help="first seed (held out: training "
+                    "uses seeds below 10000)")
+    ev.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
+    ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
+    ev.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ev.add_argument("--plot", help="write a PNG of the comparison")
+    ev.add_argument("--json", action="store_true", help="print only the JSON table")
+    ev.set_defaults(func=_cmd_evaluate)
+
+    demo = sub.add_parser("demo", help="the main job: a recorded, drawn chemotaxis episode")
     demo.add_argument("--out", default="demo-output", help="folder for the outputs")
-    demo.add_argument("--t-end", type=float, default=100.0)
+    demo.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
+    demo.add_argument("--seed", type=int, default=10_000)
     demo.set_defaults(func=_cmd_demo)
     return parser
 

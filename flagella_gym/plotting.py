@@ -14,7 +14,7 @@ import xarray as xr  # noqa: E402
 from .analysis.summary import limit_cycle, mode_of  # noqa: E402
 from .results import head_frame_centreline  # noqa: E402
 
-__all__ = ["plot_result"]
+__all__ = ["plot_result", "plot_fit"]
 
 _KYMOGRAPHS = (("gamma", "shear angle γ", "RdBu_r"), ("n_plus", "bound fraction n⁺", "Greens"),
                ("n_minus", "bound fraction n⁻", "Blues"))
@@ -81,6 +81,32 @@ def plot_result(ds: xr.Dataset, path: str | os.PathLike, window: float | None = 
     params = ", ".join(f"{k} = {ds.attrs[k]:g}" for k in ("mu", "mu_a", "eta", "zeta")
                        if k in ds.attrs)
     fig.suptitle(f"{ds.attrs.get('model', '').upper()} model: {params}")
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fit(data_mode: np.ndarray, s: np.ndarray, fit_mode: np.ndarray, path: str,
+             title: str = "") -> None:
+    """Data vs fitted first mode along s (real, imaginary parts; fit phase-aligned) and the
+    beat cycles they make (ψ = 2 Re(mode e^{iφ}) in the head frame)."""
+    overlap = np.vdot(fit_mode, data_mode)
+    aligned = fit_mode * (overlap / abs(overlap) if abs(overlap) > 0 else 1.0)
+    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(14, 4), constrained_layout=True)
+    for part, name, ls in ((np.real, "Re", "-"), (np.imag, "Im", "--")):
+        ax.plot(s, part(data_mode), "k" + ls, label=f"{name} data")
+        ax.plot(s, part(aligned), "tab:red", ls=ls, label=f"{name} fit")
+    ax.set(xlabel="arclength s (L)", ylabel="first mode (rad)", title="fundamental mode")
+    ax.legend(fontsize=8)
+    for axis, mode, name in ((bx, data_mode, "data"), (cx, aligned, "fit")):
+        phases = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        colours = plt.cm.viridis(np.linspace(0, 1, phases.size))
+        for phase, colour in zip(phases, colours):
+            hx, hy = head_frame_centreline(2.0 * np.real(mode * np.exp(1j * phase)), s)
+            axis.plot(hx, hy, color=colour, lw=1)
+        axis.set(aspect="equal", xlabel="x (L)", ylabel="y (L)",
+                 title=f"beat from the mode: {name}")
+    fig.suptitle(title)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -19,7 +19,7 @@ from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver, SolverFailure
 from .parameters import MotorParams, SwimmerParams, check_range
 from .physics import chemoeh, rd
-from .physics.decoupled import rigid_body_velocity
+from .physics.decoupled import rigid_body_velocity_one
 from .results import make_dataset
 
 __all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
@@ -207,9 +207,7 @@ class Simulation:
         f = rd.unpack(y)
         gamma = f["gamma"]
         gamma_t = rd.shear_rate(gamma, f["n_plus"], f["n_minus"], self.params)
-        u, omega = rigid_body_velocity(gamma[None, :], gamma_t[None, :], np.zeros(1),
-                                       self.params)
-        return np.array([u[0, 0], u[0, 1], omega[0]])
+        return rigid_body_velocity_one(gamma, gamma_t, 0.0, self.params)
 
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).

@@ -148,3 +148,16 @@ def test_chemoeh_pose_is_base_point_and_head_angle():
     f = sim.fields()
     np.testing.assert_allclose(sim.pose, [f["x0"], f["y0"], f["theta0"]])
     assert f["theta"][0] == pytest.approx(sim.pose[2])
+
+
+@pytest.mark.parametrize("sp, theta0", [(1.0, 0.0), (3.0, 0.7)])
+def test_compiled_rigid_body_velocity_matches_the_vectorised_balance(sp, theta0):
+    """The driver's compiled per-shape solve against the numpy one used for saved runs."""
+    from flagella_gym.physics.decoupled import rigid_body_velocity, rigid_body_velocity_one
+    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=sp)
+    s = np.linspace(0.0, 1.0, 41)
+    gamma = 1.2 * np.sin(6.0 * s + 0.3) + 0.4 * s
+    gamma_t = 5.0 * np.cos(6.0 * s - 1.0)
+    u, omega = rigid_body_velocity(gamma[None], gamma_t[None], np.array([theta0]), params)
+    np.testing.assert_allclose(rigid_body_velocity_one(gamma, gamma_t, theta0, params),
+                               [u[0, 0], u[0, 1], omega[0]], rtol=1e-12, atol=1e-14)

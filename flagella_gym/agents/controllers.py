@@ -78,25 +78,31 @@ class CurvatureGains:
     """Gains of :class:`CurvatureChemotaxisController`.
 
     c0: resting asymmetry (action units, C = c0·max_curvature): the swimmer circles.
-    gain: asymmetry change per unit of the filtered signal (negative: straighten when the
-        concentration rises).
+    gain: asymmetry change per unit of the filtered signal (of opposite sign to c0: straighten
+        when the concentration rises).
+
+    The defaults were tuned on Chemotaxis-v0 (decoupled, control interval 2 τ, 8 seeds per
+    setting): C < 0 turns the bull-sperm swimmer faster (0.066 rad/τ at C = −1) than C > 0
+    (0.044 rad/τ at C = +1), so the controller turns counter-clockwise at full asymmetry while
+    the concentration falls and swims straight while it rises.  Success 5/8 against 0/8 for
+    random actions; c0 = ±0.3 (turning at C = 0.6) reached 1/8.
     filter_time: τ, time constant of the first-order filter on d log c/dt.
     signal_scale: 1/τ; the signal enters as tanh(ṡ/signal_scale), which makes the response
         independent of the field's absolute gradient (adaptation, as in sperm chemotaxis).
     """
 
-    c0: float = 0.6
-    gain: float = -0.6
+    c0: float = -0.5
+    gain: float = 0.5
     filter_time: float = 2.0
-    signal_scale: float = 2e-3
+    signal_scale: float = 1e-3
 
 
 class CurvatureChemotaxisController(_Controller):
     """Friedrich & Jülicher (2007)-style steering by modulating the beat's asymmetry.
 
     C(t) = C0 + k·tanh(ṡ(t)/σ), ṡ the first-order-filtered d log c/dt at the head.  With C0 ≠ 0
-    the swimmer swims in circles; a rising concentration straightens the path (k < 0), a
-    falling one tightens it, so the circles drift up the gradient.  Needs an env whose
+    the swimmer swims in circles; a rising concentration straightens the path (k of opposite
+    sign to C0), a falling one tightens it, so the circles drift up the gradient.  Needs an env whose
     observation ends with the chemotaxis extras (log c / 5, 10·Δlog c) and whose actions
     include ``asymmetry``; other actions are held at 0.
 

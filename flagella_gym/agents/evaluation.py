@@ -7,14 +7,15 @@ trained SB3 model or a scripted controller from :mod:`.controllers`.  Episodes u
 
 from __future__ import annotations
 
+import os
 from dataclasses import asdict, dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 import numpy as np
 
 __all__ = ["EpisodeOutcome", "run_episode", "evaluate_policy", "summarize_outcomes",
-           "format_table"]
+           "format_table", "outcome_dicts", "build_policy", "compare_policies"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +93,70 @@ def format_table(rows: dict[str, dict[str, float]]) -> str:
 def outcome_dicts(outcomes: Sequence[EpisodeOutcome]) -> list[dict]:
     """Plain dicts (for JSON)."""
     return [asdict(o) for o in outcomes]
+
+
+# -- several policies on the same seeds, in worker processes ---------------------------------
+
+def build_policy(spec: tuple[str, Any], env: gym.Env):
+    """A policy from a picklable spec: ("shipped"|"trained", path), ("scripted", gains dict),
+    ("random", seed) or ("constant", values dict)."""
+    from .controllers import (ConstantController, CurvatureChemotaxisController,
+                              CurvatureGains, RandomController)
+    kind, arg = spec
+    names = env.unwrapped.action_names
+    if kind in ("shipped", "trained"):
+        from .training import load_policy
+        return load_policy(arg)
+    if kind == "scripted":
+        return CurvatureChemotaxisController(names, env.unwrapped.control_interval,
+                                             CurvatureGains(**(arg or {})))
+    if kind == "random":
+        return RandomController(names, seed=arg)
+    if kind == "constant":
+        return ConstantController(names, arg)
+    raise ValueError(f"policy kind must be shipped, trained, scripted, random or constant, "
+                     f"got {kind!r}")
+
+
+def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeOutcome]:
+    name, spec, env_id, env_kwargs, seed = task
+    os.environ["OMP_NUM_THREADS"] = "1"
+    import flagella_gym  # noqa: F401  (registers the ids in the worker)
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        policy = build_policy(spec, env)
+        if spec[0] == "random":  # one generator per episode: results independent of scheduling
+            policy = build_policy(("random", seed), env)
+        return name, run_episode(env, policy, seed)
+    finally:
+        env.close()
+
+
+def compare_policies(policies: dict[str, tuple[str, Any]], env_id: str, env_kwargs: dict,
+                     episodes: int, seed: int = 0, workers: int = 1,
+                     progress: bool = False) -> dict[str, list[EpisodeOutcome]]:
+    """Every policy on seeds ``seed … seed + episodes − 1``; episodes spread over ``workers``
+    processes.  Results do not depend on ``workers``."""
+    if not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer in [1, inf), got {episodes!r}")
+    tasks = [(name, spec, env_id, env_kwargs, seed + i)
+             for name, spec in policies.items() for i in range(episodes)]
+    results: dict[str, list[EpisodeOutcome]] = {name: [] for name in policies}
+    if workers <= 1:
+        done = map(_one_episode, tasks)
+        pool = None
+    else:
+        import multiprocessing as mp
+        pool = mp.get_context("forkserver").Pool(workers)
+        done = pool.imap_unordered(_one_episode, tasks)
+    try:
+        if progress:
+            from tqdm.auto import tqdm
+            done = tqdm(done, total=len(tasks), unit="episode")
+        for name, outcome in done:
+            results[name].append(outcome)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    return {name: sorted(out, key=lambda o: o.seed) for name, out in results.items()}

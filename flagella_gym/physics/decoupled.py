@@ -14,13 +14,14 @@ The balance is linear in (U, Ω): a 3 × 3 solve per time, vectorised over times
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from ..parameters import SwimmerParams
 from .hydro import head_drag
 
-__all__ = ["rigid_body_velocity"]
+__all__ = ["rigid_body_velocity", "rigid_body_velocity_one"]
 
 
 def _cross_z(a: np.ndarray) -> np.ndarray:
@@ -69,3 +70,65 @@ def rigid_body_velocity(gamma: np.ndarray, gamma_t: np.ndarray, theta0: np.ndarr
     b[..., 2] = -moment(forces[3])
     sol = np.linalg.solve(a, b[..., None])[..., 0]
     return sol[..., 0:2], sol[..., 2]
+
+
+def rigid_body_velocity_one(gamma: np.ndarray, gamma_t: np.ndarray, theta0: float,
+                            params: SwimmerParams) -> np.ndarray:
+    """(U_x, U_y, Ω) for one shape γ, γ_t (m,): the same balance as
+    :func:`rigid_body_velocity`, compiled (the decoupled driver calls it every 0.01 τ)."""
+    head = head_drag(params)
+    return _one(np.ascontiguousarray(gamma, float), np.ascontiguousarray(gamma_t, float),
+                float(theta0), params.sp**4, head.tangential, head.normal, head.rotational,
+                params.head_major)
+
+
+@numba.njit(cache=True)
+def _one(gamma, gamma_t, theta0, sp4, head_t, head_n, head_rot, eps):  # pragma: no cover
+    m = gamma.size
+    h = 1.0 / (m - 1)
+    a = np.zeros((3, 3))
+    b = np.zeros(3)
+    rx = ry = wx = wy = 0.0          # R(s) and w(s), accumulated by the trapezoid rule
+    for i in range(m):
+        th = theta0 + gamma[i]
+        tx, ty = np.cos(th), np.sin(th)
+        nx, ny = -ty, tx
+        if i > 0:
+            thp = theta0 + gamma[i - 1]
+            rx += 0.5 * h * (np.cos(thp) + tx)
+            ry += 0.5 * h * (np.sin(thp) + ty)
+            wx += 0.5 * h * (-gamma_t[i - 1] * np.sin(thp) + gamma_t[i] * nx)
+            wy += 0.5 * h * (gamma_t[i - 1] * np.cos(thp) + gamma_t[i] * ny)
+        weight = h * (0.5 if i == 0 or i == m - 1 else 1.0)
+        # columns: unit U_x, unit U_y, Ω (ẑ × R), then the deformation velocity w
+        vx = (1.0, 0.0, -ry, wx)
+        vy = (0.0, 1.0, rx, wy)
+        for col in range(4):
+            vn = vx[col] * nx + vy[col] * ny
+            vt = vx[col] * tx + vy[col] * ty
+            fx = -sp4 * (vn * nx + 0.5 * vt * tx)
+            fy = -sp4 * (vn * ny + 0.5 * vt * ty)
+            torque = rx * fy - ry * fx
+            if col < 3:
+                a[0, col] += weight * fx
+                a[1, col] += weight * fy
+                a[2, col] += weight * torque
+            else:
+                b[0] -= weight * fx
+                b[1] -= weight * fy
+                b[2] -= weight * torque
+    t0x, t0y = np.cos(theta0 + gamma[0]), np.sin(theta0 + gamma[0])
+    n0x, n0y = -t0y, t0x
+    lx, ly = -eps * t0x, -eps * t0y                       # head centre − base
+    hvx = (1.0, 0.0, -ly)
+    hvy = (0.0, 1.0, lx)
+    for col in range(3):
+        vt = hvx[col] * t0x + hvy[col] * t0y
+        vn = hvx[col] * n0x + hvy[col] * n0y
+        fx = -(head_t * vt * t0x + head_n * vn * n0x)
+        fy = -(head_t * vt * t0y + head_n * vn * n0y)
+        a[0, col] += fx
+        a[1, col] += fy
+        a[2, col] += lx * fy - ly * fx
+    a[2, 2] -= head_rot
+    return np.linalg.solve(a, b)

@@ -1,0 +1,161 @@
+"""Train stable-baselines3 agents (PPO by default, SAC optional) on the flagella-gym envs.
+
+Environments run in ``SubprocVecEnv`` workers (one process per env, each with one torch/BLAS
+thread: on this class of machine extra threads make PPO several times slower).  A run folder
+holds ``config.json``, ``checkpoints/`` (every ``checkpoint_every`` steps), ``progress.csv``
+(SB3's logger) and ``model.zip`` at the end.  Calling :func:`train` again on the same folder
+resumes from the newest checkpoint and trains only the missing steps.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import re
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable
+
+__all__ = ["TrainConfig", "train", "load_policy", "SHIPPED_CONFIG", "SHIPPED_POLICY",
+           "config_from_json"]
+
+# The trained chemotaxis policy that ships with the package (model.zip + config.json).
+SHIPPED_POLICY = os.path.join(os.path.dirname(__file__), "policies", "chemotaxis-ppo", "model.zip")
+
+ALGORITHMS = ("ppo", "sac")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """What to train.  ``env_kwargs`` go to ``gym.make(env_id, **env_kwargs)``."""
+
+    env_id: str = "flagella_gym/Chemotaxis-v0"
+    env_kwargs: dict[str, Any] = field(default_factory=lambda: {"model": "decoupled"})
+    algorithm: str = "ppo"
+    total_timesteps: int = 50_000
+    n_envs: int = 2
+    seed: int = 0
+    checkpoint_every: int = 5_000
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
+        for name in ("total_timesteps", "n_envs", "checkpoint_every"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer in [1, inf), got {value!r}")
+
+
+# The configuration of the policy shipped in flagella_gym/agents/policies/ (see agents/).
+# One decision per 2 τ (about 0.6 beat): the concentration change over a control interval is
+# then dominated by swimming, not by the head's wobble within the beat.
+SHIPPED_CONFIG = TrainConfig(
+    env_kwargs={"model": "decoupled", "control_interval": 2.0},
+    total_timesteps=40_000, n_envs=2, seed=0, checkpoint_every=4_096,
+    hyperparams={"n_steps": 256, "batch_size": 64, "n_epochs": 10, "learning_rate": 3e-4,
+                 "gamma": 0.98, "gae_lambda": 0.95, "ent_coef": 0.0,
+                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.5}})
+
+
+def _single_thread() -> None:
+    os.environ["OMP_NUM_THREADS"] = "1"
+    import torch
+    torch.set_num_threads(1)
+
+
+def _env_factory(config: TrainConfig, rank: int) -> Callable:
+    def make():
+        import gymnasium as gym
+        import flagella_gym  # noqa: F401  (registers the ids in the worker)
+        _single_thread()
+        env = gym.make(config.env_id, **config.env_kwargs)
+        env.reset(seed=config.seed + 1000 * rank)
+        return env
+    return make
+
+
+def _latest_checkpoint(folder: str) -> tuple[str, int] | None:
+    found = []
+    for path in glob.glob(os.path.join(folder, "checkpoints", "model_*_steps.zip")):
+        match = re.search(r"model_(\d+)_steps\.zip$", path)
+        if match:
+            found.append((int(match.group(1)), path))
+    if not found:
+        return None
+    steps, path = max(found)
+    return path, steps
+
+
+def train(config: TrainConfig, folder: str, progress: bool = True,
+          log: Callable[[str], None] = print) -> str:
+    """Train (or resume) into ``folder``; returns the path of the final ``model.zip``."""
+    config.validate()
+    _single_thread()
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor
+
+    from .progress import TqdmCallback
+    os.makedirs(folder, exist_ok=True)
+    _write_config(config, folder)
+    final = os.path.join(folder, "model.zip")
+    if os.path.exists(final):
+        log(f"{final} exists: training already finished")
+        return final
+    venv = VecMonitor(SubprocVecEnv([_env_factory(config, i) for i in range(config.n_envs)]))
+    venv.seed(config.seed)
+    cls = PPO if config.algorithm == "ppo" else SAC
+    latest = _latest_checkpoint(folder)
+    if latest:
+        model = cls.load(latest[0], env=venv, device="cpu")
+        log(f"resuming from {latest[0]} ({latest[1]} steps)")
+    else:
+        model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
+                    **config.hyperparams)
+    model.set_logger(configure(folder, ["csv"]))
+    done = model.num_timesteps
+    callbacks = [CheckpointCallback(max(1, config.checkpoint_every // config.n_envs),
+                                    os.path.join(folder, "checkpoints"), name_prefix="model")]
+    if progress:
+        callbacks.append(TqdmCallback(config.total_timesteps, initial=done))
+    try:
+        model.learn(config.total_timesteps - done, callback=CallbackList(callbacks),
+                    reset_num_timesteps=False)
+        model.save(final)
+    finally:
+        venv.close()
+    return final
+
+
+def _write_config(config: TrainConfig, folder: str) -> None:
+    path = os.path.join(folder, "config.json")
+    data = asdict(config)
+    if os.path.exists(path):
+        with open(path) as f:
+            previous = json.load(f)
+        if previous != data:
+            raise ValueError(f"folder {folder!r} holds a run with a different config; "
+                             "use another folder")
+        return
+    with open(path, "w") as f:
+        json.dump(data, f, indent=2)
+
+
+def config_from_json(path: str) -> TrainConfig:
+    """The :class:`TrainConfig` stored in a run folder's (or the shipped) ``config.json``."""
+    with open(path) as f:
+        return TrainConfig(**json.load(f))
+
+
+def load_policy(path: str):
+    """Load a trained SB3 model (PPO or SAC, from the run's ``config.json`` when present)."""
+    from stable_baselines3 import PPO, SAC
+    _single_thread()
+    config_path = os.path.join(os.path.dirname(path), "config.json")
+    algorithm = "ppo"
+    if os.path.exists(config_path):
+        with open(config_path) as f:
+            algorithm = json.load(f).get("algorithm", "ppo")
+    return (PPO if algorithm == "ppo" else SAC).load(path, device="cpu")

@@ -1,0 +1,140 @@
+"""Fit the RD model to a measured beat: rank a sweep by R², then refine continuously.
+
+The comparison is the paper's: the fundamental Fourier mode of the data's tangent angle against
+that of the model's shear angle γ (= tangent angle in the head frame), R² with the best
+phase alignment (:func:`.modes.r_squared`).  Time units drop out: the mode shapes are compared,
+and the fit gives τ in seconds as ω_model / ω_data.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..parameters import MotorParams
+from .modes import r_squared
+from .waveforms import ModeData
+
+__all__ = ["FitResult", "RunSettings", "rank_sweep", "refine", "fit"]
+
+
+@dataclass
+class FitResult:
+    """Best parameters, their R², ε = μa/μa_crit − 1 and τ (s, if the data's ω is known);
+    ``ranking`` holds the top grid points (run_id, R², parameters)."""
+
+    params: dict
+    r2: float
+    epsilon: float
+    tau_seconds: float
+    model_mode: np.ndarray
+    s: np.ndarray
+    grid_best: dict
+    ranking: list[dict] = field(default_factory=list)
+    evaluations: int = 0
+
+
+def rank_sweep(data: ModeData, store, top: int = 10) -> list[dict]:
+    """Completed runs of an RD sweep ``store`` (:class:`SweepStore`) sorted by R² (best first):
+    dicts with run_id, r2, mu, mu_a, eta, zeta, omega."""
+    ranked = []
+    for record in store.records():
+        if record.get("status") != "completed":
+            continue
+        try:
+            m = store.mode(record["run_id"])
+        except FileNotFoundError:  # no beat at this grid point
+            continue
+        ranked.append({"run_id": record["run_id"], "r2": r_squared(data.on(m["s"]), m["mode"]),
+                       "omega": float(m["omega"]),
+                       **{k: record[k] for k in ("mu", "mu_a", "eta", "zeta", "f_star")
+                          if k in record}})
+    if not ranked:
+        raise ValueError(f"sweep store {store.path!r} holds no completed run with a beat")
+    ranked.sort(key=lambda r: -r["r2"])
+    return ranked[:top]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """How the sweep's runs were simulated (refinement repeats it exactly)."""
+
+    t_end: float
+    points: int
+    rtol: float = 1e-6
+    save_every: float = 0.01
+
+
+def _model_mode(params: MotorParams, run: RunSettings) -> tuple[np.ndarray, float]:
+    from ..simulation import SolverOptions, simulate_rd
+    from .summary import mode_of
+    ds = simulate_rd(params, run.t_end, options=SolverOptions(points=run.points, rtol=run.rtol),
+                     save_every=run.save_every)
+    if ds.attrs["status"] != "completed":
+        raise ValueError(ds.attrs.get("failure_reason", "failed"))
+    fm = mode_of(ds)
+    return fm.mode, fm.omega
+
+
+def refine(data: ModeData, start: dict, run: RunSettings, max_evaluations: int = 30,
+           log: Callable[[str], None] = lambda *_: None) -> tuple[dict, float, int]:
+    """Nelder–Mead over (log μa, η, ζ) at fixed μ from ``start``; returns the best parameters
+    seen (never worse than ``start``'s own simulation), their R² and the evaluation count."""
+    target = data.on(np.linspace(0.0, 1.0, run.points))
+    best: dict = {"r2": -math.inf}
+    count = 0
+
+    def objective(x: np.ndarray) -> float:
+        nonlocal count
+        mu_a, eta, zeta = math.exp(x[0]), x[1], x[2]
+        try:
+            params = MotorParams(mu=start["mu"], mu_a=mu_a, eta=eta, zeta=zeta,
+                                 f_star=start.get("f_star", 2.0))
+            mode, omega = _model_mode(params, run)
+            value = r_squared(target, mode)
+        except ValueError:  # outside the valid range, or no beat there
+            return 1e3
+        count += 1
+        if value > best["r2"]:
+            best.update(r2=value, mu=start["mu"], mu_a=mu_a, eta=eta, zeta=zeta, omega=omega,
+                        mode=mode)
+        log(f"  refine {count}: μa {mu_a:.0f} η {eta:.4f} ζ {zeta:.4f} → R² {value:.4f}")
+        return 1.0 - value
+
+    x0 = np.array([math.log(start["mu_a"]), start["eta"], start["zeta"]])
+    simplex = np.array([x0, x0 + [0.05, 0, 0], x0 + [0, 0.02, 0], x0 + [0, 0, 0.05]])
+    minimize(objective, x0, method="Nelder-Mead",
+             options={"initial_simplex": simplex, "maxfev": max_evaluations,
+                      "xatol": 1e-3, "fatol": 1e-5})
+    return best, best["r2"], count
+
+
+def fit(data: ModeData, store, refine_fit: bool = False, max_evaluations: int = 30,
+        log: Callable[[str], None] = print) -> FitResult:
+    """Rank the sweep in ``store`` against ``data``, optionally refine from the best point."""
+    from ..physics.stability import bifurcation_parameter
+    ranking = rank_sweep(data, store)
+    best = ranking[0]
+    record = next(r for r in store.records() if r["run_id"] == best["run_id"])
+    run = RunSettings(float(record["t_end"]), int(record["points"]),
+                      float(record.get("rtol", 1e-6)), float(record.get("save_every", 0.01)))
+    mode = store.mode(best["run_id"])
+    chosen = {"params": {k: best[k] for k in ("mu", "mu_a", "eta", "zeta") if k in best},
+              "r2": best["r2"], "mode": mode["mode"], "omega": best["omega"]}
+    evaluations = 0
+    log(f"grid best: {chosen['params']} R² {best['r2']:.4f}")
+    if refine_fit:
+        refined, r2, evaluations = refine(data, best, run, max_evaluations, log)
+        if r2 >= best["r2"]:
+            chosen = {"params": {k: refined[k] for k in ("mu", "mu_a", "eta", "zeta")},
+                      "r2": r2, "mode": refined["mode"], "omega": refined["omega"]}
+    params = MotorParams(**chosen["params"])
+    tau = chosen["omega"] / data.omega if math.isfinite(data.omega) else math.nan
+    return FitResult(params=chosen["params"], r2=float(chosen["r2"]),
+                     epsilon=float(bifurcation_parameter(params)), tau_seconds=float(tau),
+                     model_mode=np.asarray(chosen["mode"]), s=np.linspace(0, 1, run.points),
+                     grid_best=best, ranking=ranking, evaluations=evaluations)

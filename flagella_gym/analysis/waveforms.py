@@ -1,0 +1,148 @@
+"""Load measured beats: tangent-angle waveforms ψ(s, t) or first-Fourier-mode files.
+
+Accepted layouts (arclength normalised to s ∈ [0, 1], base at s = 0; angles in rad):
+
+* NPZ waveform: ``psi`` (n_t, m) and ``dt`` (s) or ``time`` (n_t,); optional ``s`` (m,).
+* CSV waveform: one row per frame, the first column time (s), the others ψ at equally spaced s;
+  an optional header row.
+* MAT (MATLAB v5) centrelines: ``X``, ``Y`` and optionally ``Z`` (n_points, n_t) -- plain
+  arrays or cell arrays with one cell per cell/sperm (pick with ``cell``, 0-based) -- sampled at
+  ``fps`` frames per second.  3D data are projected onto their beat plane (the two leading
+  principal axes of all points), then ψ = atan2(dv/ds, du/ds) on a uniform arclength grid.
+* NPZ first mode: ``mode_real`` and ``mode_imag`` (or ``amplitude`` and ``phase``), optional
+  ``s`` and ``omega`` (rad/s).
+* CSV first mode: header ``s,amplitude,phase``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modes import fundamental_mode
+
+__all__ = ["Waveform", "ModeData", "load_waveform", "load_mode", "centreline_angles",
+           "beat_plane_projection"]
+
+
+@dataclass(frozen=True)
+class Waveform:
+    """ψ (n_t, m) on ``s`` (m,) at frame interval ``dt`` (s)."""
+
+    psi: np.ndarray
+    s: np.ndarray
+    dt: float
+
+
+@dataclass(frozen=True)
+class ModeData:
+    """A first Fourier mode (complex, (m,)) on ``s``; ``omega`` in rad/s (NaN if unknown)."""
+
+    mode: np.ndarray
+    s: np.ndarray
+    omega: float
+
+    def on(self, s: np.ndarray) -> np.ndarray:
+        """The mode interpolated (real and imaginary parts) onto the grid ``s``."""
+        return np.interp(s, self.s, self.mode.real) + 1j * np.interp(s, self.s, self.mode.imag)
+
+
+def beat_plane_projection(points: np.ndarray) -> np.ndarray:
+    """(n_t, n_points, 3) → (n_t, n_points, 2) coordinates in the plane of the two leading
+    principal axes of all points (the first is oriented base → tip)."""
+    flat = points.reshape(-1, 3)
+    centred = flat - flat.mean(axis=0)
+    _, _, axes = np.linalg.svd(centred, full_matrices=False)
+    e1, e2 = axes[0], axes[1]
+    if np.mean(points[:, -1] - points[:, 0], axis=0) @ e1 < 0:
+        e1 = -e1
+    return np.stack([points @ e1, points @ e2], axis=-1)
+
+
+def centreline_angles(xy: np.ndarray, m: int = 101) -> np.ndarray:
+    """Tangent angle ψ (n_t, m) on a uniform normalised arclength grid from planar
+    centrelines ``xy`` (n_t, n_points, 2); ψ unwrapped along s."""
+    seg = np.diff(xy, axis=1)
+    angle = np.unwrap(np.arctan2(seg[..., 1], seg[..., 0]), axis=1)
+    length = np.linalg.norm(seg, axis=-1)
+    s_mid = (np.cumsum(length, axis=1) - 0.5 * length) / length.sum(axis=1, keepdims=True)
+    grid = np.linspace(0.0, 1.0, m)
+    return np.stack([np.interp(grid, s_mid[k], angle[k]) for k in range(xy.shape[0])])
+
+
+def _from_mat(path: str, cell: int, fps: float, m: int) -> Waveform:
+    from scipy.io import loadmat
+    data = loadmat(path)
+    coords = []
+    for name in ("X", "Y", "Z"):
+        if name not in data:
+            continue
+        value = data[name]
+        if value.dtype == object:
+            if not 0 <= cell < value.size:
+                raise ValueError(f"cell must be in [0, {value.size - 1}], got {cell}")
+            value = value.ravel()[cell]
+        coords.append(np.asarray(value, float))
+    if len(coords) < 2 or coords[0].size == 0:
+        raise ValueError(f"{path}: needs X and Y (n_points, n_t) for cell {cell}")
+    points = np.stack(coords, axis=-1).transpose(1, 0, 2)        # (n_t, n_points, 2|3)
+    xy = beat_plane_projection(points) if points.shape[-1] == 3 else points
+    return Waveform(centreline_angles(xy, m), np.linspace(0.0, 1.0, m), 1.0 / fps)
+
+
+def load_waveform(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> Waveform:
+    """A tangent-angle waveform from NPZ, CSV or MAT (see the module docstring)."""
+    ext = os.path.splitext(path)[1].lower()
+    if not os.path.exists(path):
+        raise ValueError(f"DATA: no such file {path!r}")
+    if ext == ".mat":
+        return _from_mat(path, cell, fps, m)
+    if ext == ".npz":
+        with np.load(path) as data:
+            psi = np.asarray(data["psi"], float)
+            dt = float(data["dt"]) if "dt" in data else float(np.mean(np.diff(data["time"])))
+            s = np.asarray(data["s"], float) if "s" in data else np.linspace(0, 1, psi.shape[1])
+        return Waveform(psi, s, dt)
+    if ext == ".csv":
+        table = np.genfromtxt(path, delimiter=",", skip_header=_header_rows(path))
+        return Waveform(table[:, 1:], np.linspace(0.0, 1.0, table.shape[1] - 1),
+                        float(np.mean(np.diff(table[:, 0]))))
+    raise ValueError(f"DATA must be .npz, .csv or .mat, got {path!r}")
+
+
+def _header_rows(path: str) -> int:
+    with open(path) as f:
+        first = f.readline().split(",")[0].strip()
+    try:
+        float(first)
+        return 0
+    except ValueError:
+        return 1
+
+
+def load_mode(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> ModeData:
+    """The first Fourier mode of a data file: computed from a waveform, or read from a
+    first-mode file (NPZ with ``mode_real``/``amplitude``, CSV with ``s,amplitude,phase``)."""
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".npz":
+        with np.load(path) as data:
+            keys = set(data.files)
+            if "psi" not in keys:
+                if {"mode_real", "mode_imag"} <= keys:
+                    mode = data["mode_real"] + 1j * data["mode_imag"]
+                else:
+                    mode = data["amplitude"] * np.exp(1j * data["phase"])
+                s = data["s"] if "s" in keys else np.linspace(0.0, 1.0, mode.size)
+                omega = float(data["omega"]) if "omega" in keys else float("nan")
+                return ModeData(np.asarray(mode, complex), np.asarray(s, float), omega)
+    if ext == ".csv" and _header_rows(path):
+        with open(path) as f:
+            header = [h.strip() for h in f.readline().split(",")]
+        if header[:3] == ["s", "amplitude", "phase"]:
+            table = np.genfromtxt(path, delimiter=",", skip_header=1)
+            return ModeData(table[:, 1] * np.exp(1j * table[:, 2]), table[:, 0], float("nan"))
+    wave = load_waveform(path, cell, fps, m)
+    fm = fundamental_mode(wave.psi, np.arange(wave.psi.shape[0]) * wave.dt)
+    return ModeData(fm.mode, wave.s, fm.omega)

@@ -1,0 +1,52 @@
+"""``flagella-gym bench sweep``: the paper grid through Dask with 1 and 2 workers.
+
+A random sample of the paper's grid (RD, 100 τ, 101 points, modes stored) is run into a fresh
+store with a 1-worker and then, into another fresh store, with a 2-worker embedded cluster.  Reports runs/s, the 2-worker speedup and the
+projected wall time of all 5460 runs at the 2-worker rate.  Cluster start-up is included.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from typing import Callable
+
+import numpy as np
+
+from ..sweep_grid import paper_grid
+from ..sweeps.dask_driver import run_runs
+from ..sweeps.spec import Run
+
+__all__ = ["run_sweep_bench"]
+
+TARGET_MINUTES = 30.0
+TARGET_SPEEDUP = 1.7
+
+
+def _timed(points: list[dict], workers: int) -> tuple[float, dict]:
+    with tempfile.TemporaryDirectory() as store:
+        start = time.perf_counter()
+        runs = [Run("rd", dict(p), 100.0, 101, 1e-6, 0.01, "mode") for p in points]
+        report = run_runs(runs, store, workers=workers, progress=False, log=lambda *_: None)
+        return time.perf_counter() - start, report
+
+
+def run_sweep_bench(sample: int = 8, seed: int = 0,
+                    log: Callable[[str], None] = print) -> dict:
+    """Time the same ``sample`` grid runs on 1 and on 2 workers."""
+    grid = paper_grid()
+    rng = np.random.default_rng(seed)
+    points = [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]
+    log(f"paper grid: {len(grid)} runs; timing the same {sample} on 1 and on 2 workers")
+    t1, r1 = _timed(points, 1)
+    log(f"  1 worker : {t1:.1f} s ({r1['completed']}/{sample} completed)")
+    t2, r2 = _timed(points, 2)
+    log(f"  2 workers: {t2:.1f} s ({r2['completed']}/{sample} completed)")
+    rate1, rate2 = sample / t1, sample / t2
+    projected = len(grid) / rate2 / 60.0
+    return {"sample": sample, "runs_per_s_1_worker": rate1, "runs_per_s_2_workers": rate2,
+            "speedup_2_workers": rate2 / rate1, "projected_full_sweep_min": projected,
+            "target_minutes": TARGET_MINUTES, "target_speedup": TARGET_SPEEDUP,
+            "meets_time_target": projected <= TARGET_MINUTES,
+            "meets_speedup_target": rate2 / rate1 >= TARGET_SPEEDUP,
+            "completed_1_worker": r1["completed"], "completed_2_workers": r2["completed"]}

@@ -1,0 +1,79 @@
+"""One sweep run, as a worker executes it: simulate, analyse, write its files, return a record.
+
+Everything a run can raise is caught and turned into a ``failed`` record with its reason, so a
+bad grid point never stops a sweep.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+
+from .spec import Run
+from .store import SweepStore, atomic_write
+
+__all__ = ["execute", "simulate_run"]
+
+
+def simulate_run(run: Run):
+    """The run's labelled arrays (xarray.Dataset)."""
+    from ..simulation import SolverOptions, simulate
+    options = SolverOptions(points=run.points, rtol=run.rtol)
+    return simulate(run.model, run.parameters(), run.t_end, options=options,
+                    save_every=run.save_every)
+
+
+def _measures(ds) -> dict[str, Any]:
+    from ..analysis import summarize
+    from ..analysis.swimming import swimming_measures
+    summary = summarize(ds)
+    keep = ("beat_frequency", "angular_frequency", "period", "tip_amplitude",
+            "wave_direction", "phase_drop", "n_plus_range", "n_minus_range")
+    out = {k: summary.get(k) for k in keep}
+    if "theta" in ds and ds.attrs["status"] == "completed":
+        out["swimming"] = swimming_measures(ds)
+    return out
+
+
+def execute(run: Run, store_path: str) -> dict[str, Any]:
+    """Simulate ``run``, write its mode (and arrays) into the store, return its record."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    store = SweepStore(store_path)
+    record: dict[str, Any] = {"run_id": run.run_id, "model": run.model, **run.params,
+                              "t_end": run.t_end, "points": run.points, "rtol": run.rtol,
+                              "save_every": run.save_every}
+    start = time.perf_counter()
+    try:
+        ds = simulate_run(run)
+        record["status"] = ds.attrs["status"]
+        record["failure_reason"] = ds.attrs.get("failure_reason", "")
+        record["t_reached"] = float(ds["time"].values[-1])
+        record["measures"] = _measures(ds)
+        record["solver_steps"] = int(ds.attrs.get("solver_steps", -1))
+        _write_outputs(store, run, ds)
+    except Exception as exc:  # a record says why; the sweep goes on
+        record["status"] = "failed"
+        record["failure_reason"] = f"{type(exc).__name__}: {exc}"
+        record["traceback"] = traceback.format_exc(limit=5)
+    record["wall_time_s"] = time.perf_counter() - start
+    return record
+
+
+def _write_outputs(store: SweepStore, run: Run, ds) -> None:
+    from ..analysis.summary import mode_of
+    if run.output == "arrays":
+        from ..results import save
+        atomic_write(store.file("arrays", run.run_id), lambda tmp: save(ds, tmp))
+    if ds.attrs["status"] == "completed":
+        try:
+            fm = mode_of(ds)
+        except ValueError:
+            return  # no beat (below onset): measures are NaN, no mode file
+        if math.isfinite(fm.omega):
+            store.write_mode(run.run_id, ds["s"].values, np.asarray(fm.mode),
+                             np.asarray(fm.mean), fm.omega)

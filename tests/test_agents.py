@@ -1,0 +1,92 @@
+"""Agents: scripted controllers, SB3 training (save, load, resume), evaluation."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import flagella_gym  # noqa: F401
+from flagella_gym.agents import (ConstantController, CurvatureChemotaxisController,
+                                 CurvatureGains, RandomController)
+from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
+from flagella_gym.agents.training import TrainConfig, load_policy, train
+
+CHEMOTAXIS = "flagella_gym/Chemotaxis-v0"
+NAMES = ("activity", "asymmetry")
+
+
+def _obs(log_c_change_per_step):
+    obs = np.zeros(12, np.float32)
+    obs[-1] = 10.0 * log_c_change_per_step
+    return obs
+
+
+def test_curvature_controller_straightens_when_the_concentration_rises():
+    gains = CurvatureGains(c0=0.5, gain=-0.5, filter_time=1e-6, signal_scale=1e-3)
+    ctrl = CurvatureChemotaxisController(NAMES, 2.0, gains)
+    rising, _ = ctrl.predict(_obs(+0.02))    # d log c/dt = 0.01/τ ≫ signal_scale
+    falling, _ = ctrl.predict(_obs(-0.02))
+    assert rising[0] == 0.0 and falling[0] == 0.0          # activity held
+    np.testing.assert_allclose(rising[1], 0.5 - 0.5 * np.tanh(10.0), atol=1e-6)
+    np.testing.assert_allclose(falling[1], 1.0, atol=1e-6)  # clipped 0.5 + 0.5·tanh(10)
+
+
+def test_curvature_controller_filter_is_first_order():
+    gains = CurvatureGains(c0=0.0, gain=1.0, filter_time=4.0, signal_scale=1.0)
+    ctrl = CurvatureChemotaxisController(NAMES, 2.0, gains)
+    rate = 0.1  # per τ, a step input
+    for k in range(1, 4):
+        action, _ = ctrl.predict(_obs(rate * 2.0))
+        expected = rate * (1.0 - np.exp(-2.0 * k / 4.0))
+        np.testing.assert_allclose(action[1], np.tanh(expected), rtol=1e-6)
+    ctrl.predict(_obs(0.0), episode_start=np.array([True]))  # reset clears the filter
+    assert ctrl._signal == 0.0
+
+
+def test_controllers_validate_their_inputs():
+    with pytest.raises(ValueError, match="asymmetry"):
+        CurvatureChemotaxisController(("activity",), 1.0)
+    with pytest.raises(ValueError, match="control_interval"):
+        CurvatureChemotaxisController(NAMES, 0.0)
+    with pytest.raises(ValueError, match=r"values\['asymmetry'\]"):
+        ConstantController(NAMES, {"asymmetry": 2.0})
+    a, _ = RandomController(NAMES, seed=1).predict(_obs(0.0))
+    b, _ = RandomController(NAMES, seed=1).predict(_obs(0.0))
+    np.testing.assert_array_equal(a, b)
+    assert np.all(np.abs(a) <= 1.0)
+
+
+def test_short_training_saves_a_model_that_loads_acts_and_resumes(tmp_path):
+    config = TrainConfig(env_kwargs={"model": "decoupled", "control_interval": 2.0,
+                                     "max_time": 20.0},
+                         total_timesteps=128, n_envs=2, checkpoint_every=64,
+                         hyperparams={"n_steps": 32, "batch_size": 32, "n_epochs": 1})
+    path = train(config, str(tmp_path), progress=False)
+    model = load_policy(path)
+    env = gym.make(CHEMOTAXIS, **config.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action.astype(np.float32))
+    assert model.num_timesteps == 128
+    assert json.loads((tmp_path / "config.json").read_text())["total_timesteps"] == 128
+    # resume: a longer run in a folder without the final model continues from the checkpoint
+    (tmp_path / "model.zip").unlink()
+    longer = TrainConfig(**{**config.__dict__, "total_timesteps": 192})
+    with pytest.raises(ValueError, match="different config"):
+        train(longer, str(tmp_path), progress=False)
+    (tmp_path / "config.json").unlink()
+    path = train(longer, str(tmp_path), progress=False)
+    assert load_policy(path).num_timesteps == 192
+
+
+def test_scripted_controller_beats_random_on_fixed_seeds():
+    """Decoupled swimmer, sources 1.5–2.5 L away: the curvature controller reaches the source
+    more often than random actions on the same 8 seeds."""
+    env_kwargs = {"model": "decoupled", "control_interval": 2.0, "source_distance": (1.5, 2.5),
+                  "max_time": 200.0}
+    results = compare_policies({"scripted": ("scripted", None), "random": ("random", 0)},
+                               CHEMOTAXIS, env_kwargs, episodes=8, seed=500, workers=2)
+    scripted, random = (summarize_outcomes(results[k]) for k in ("scripted", "random"))
+    assert scripted["success_rate"] > random["success_rate"]
+    assert scripted["mean_final_distance"] < random["mean_final_distance"]

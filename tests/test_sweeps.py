@@ -1,0 +1,155 @@
+"""Sweeps on Dask (resumable, SIGKILL-safe) and fitting a waveform to a sweep."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from flagella_gym.analysis.fitting import fit
+from flagella_gym.analysis.waveforms import (ModeData, beat_plane_projection, centreline_angles,
+                                             load_mode)
+from flagella_gym.sweeps import SweepSpec, SweepStore, load_spec, run_sweep
+from flagella_gym.sweeps.runner import execute
+
+SPEC_TOML = """
+model = "rd"
+t_end = 30.0
+points = 31
+save_every = 0.02
+[grid]
+mu = [100.0]
+mu_a = [1500.0, 2000.0, 2500.0, 3000.0]
+eta = [0.34]
+zeta = [0.4, 0.6]
+"""
+
+
+@pytest.fixture
+def spec_file(tmp_path):
+    path = tmp_path / "spec.toml"
+    path.write_text(SPEC_TOML)
+    return str(path)
+
+
+def test_spec_validation_names_the_problem(tmp_path):
+    with pytest.raises(ValueError, match="grid: unknown parameter 'nu'"):
+        SweepSpec("rd", 10.0, {"nu": (1.0,), "mu": (1.0,), "mu_a": (1.0,), "eta": (0.3,),
+                               "zeta": (0.3,)})
+    with pytest.raises(ValueError, match="eta must be a finite number in \\(0, 1\\)"):
+        SweepSpec("rd", 10.0, {"mu": (100.0,), "mu_a": (2000.0,), "eta": (1.5,),
+                               "zeta": (0.3,)})
+    with pytest.raises(ValueError, match="sp applies to the swimmer models"):
+        SweepSpec("rd", 10.0, {"mu": (100.0,), "mu_a": (2000.0,), "eta": (0.3,),
+                               "zeta": (0.3,), "sp": (1.0,)})
+    assert len(load_spec("paper-mu10").runs()) == 25 * 13 * 10
+    assert len(load_spec("paper-mu100").runs()) == 17 * 13 * 10
+
+
+def _records(store):
+    return {r["run_id"]: r for r in SweepStore(store).records()}
+
+
+def test_sweep_killed_mid_way_resumes_to_the_serial_result(tmp_path, spec_file):
+    store = str(tmp_path / "store")
+    spec = load_spec(spec_file)
+    ids = {r.run_id for r in spec.runs()}
+    proc = subprocess.Popen([sys.executable, "-m", "flagella_gym.cli", "sweep", spec_file,
+                             "--out", store, "--workers", "2", "--no-progress"],
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    while time.time() < deadline and len(SweepStore(store).done_ids()) < 2:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the client and every Dask worker
+    proc.wait()
+    partial = SweepStore(store).done_ids()
+    assert 2 <= len(partial) < len(ids), "the kill should land mid-way"
+    before = {i: os.path.getmtime(SweepStore(store).file("record", i)) for i in partial}
+    report = run_sweep(spec, store, workers=2, progress=False, log=lambda *_: None)
+    assert report["already_done"] == len(partial)            # finished runs kept ...
+    assert report["computed"] == len(ids) - len(partial)     # ... and not recomputed
+    assert all(os.path.getmtime(SweepStore(store).file("record", i)) == t
+               for i, t in before.items())
+    records = _records(store)
+    assert set(records) == ids and len(os.listdir(os.path.join(store, "records"))) == len(ids)
+    assert not [f for _, _, fs in os.walk(store) for f in fs if f.startswith(".tmp-")]
+    summary = SweepStore(store).summary()
+    assert sorted(summary["run_id"]) == sorted(ids)
+    # a serial, in-process run of the same grid gives the same results
+    serial = str(tmp_path / "serial")
+    for run in spec.runs():
+        record = execute(run, serial)
+        got = records[run.run_id]
+        assert got["status"] == record["status"] == "completed"
+        assert json.dumps(got["measures"], sort_keys=True) == \
+            json.dumps(json.loads(json.dumps(record["measures"])), sort_keys=True)
+        np.testing.assert_array_equal(SweepStore(store).mode(run.run_id)["mode"],
+                                      SweepStore(serial).mode(run.run_id)["mode"])
+
+
+def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    from flagella_gym.sweeps.dask_driver import run_runs
+    from flagella_gym.sweeps.spec import Run
+    good = Run("rd", {"mu": 100.0, "mu_a": 2000.0, "eta": 0.34, "zeta": 0.6}, 5.0, 21, 1e-6,
+               0.05, "mode")
+    bad = Run("rd", {"mu": 100.0, "mu_a": 2000.0, "eta": 1.5, "zeta": 0.6}, 5.0, 21, 1e-6,
+              0.05, "mode")
+    report = run_runs([bad, good], str(tmp_path / "s"), workers=1, progress=False,
+                      log=lambda *_: None)
+    records = _records(str(tmp_path / "s"))
+    assert report["failed"] == 1 and report["completed"] == 1
+    assert records[good.run_id]["status"] == "completed"
+    assert records[bad.run_id]["status"] == "failed"
+    assert "eta must be a finite number in (0, 1)" in records[bad.run_id]["failure_reason"]
+
+
+def test_beat_plane_projection_recovers_a_tilted_planar_beat():
+    s = np.linspace(0.0, 1.0, 60)
+    t = np.arange(200) / 90.0
+    psi = 0.5 * np.sin(2 * np.pi * 10.0 * t[:, None] - 6.0 * s[None, :])
+    from flagella_gym.results import head_frame_centreline
+    x, y = head_frame_centreline(psi, s)
+    rot = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0]
+    points = np.stack([x, y, np.zeros_like(x)], -1) @ rot.T   # beat plane tilted in 3D
+    recovered = centreline_angles(beat_plane_projection(points), m=60)
+    # up to the plane's orientation: the same angles or their mirror, plus a constant
+    err = min(np.ptp(recovered - psi), np.ptp(recovered + psi))
+    assert err < 0.1
+
+
+def test_fit_recovers_the_grid_point_of_a_noisy_model_waveform(tmp_path, spec_file):
+    from flagella_gym.parameters import MotorParams
+    from flagella_gym.simulation import SolverOptions, simulate_rd
+    store = str(tmp_path / "store")
+    run_sweep(load_spec(spec_file), store, workers=2, progress=False, log=lambda *_: None)
+    truth = MotorParams(mu=100.0, mu_a=2500.0, eta=0.34, zeta=0.4)
+    ds = simulate_rd(truth, 30.0, options=SolverOptions(points=31), save_every=0.02)
+    psi = ds["gamma"].values[ds.sizes["time"] // 2:]
+    psi = psi + np.random.default_rng(1).normal(0.0, 0.05, psi.shape)
+    data_path = str(tmp_path / "beat.npz")
+    np.savez(data_path, psi=psi, dt=0.02)
+    data = load_mode(data_path)
+    grid = fit(data, SweepStore(store), log=lambda *_: None)
+    assert (grid.params["mu_a"], grid.params["zeta"]) == (2500.0, 0.4)
+    assert grid.r2 > 0.98
+    assert abs(grid.tau_seconds - 1.0) < 0.02   # data time is in τ here
+    refined = fit(data, SweepStore(store), refine_fit=True, max_evaluations=6,
+                  log=lambda *_: None)
+    assert refined.r2 >= grid.r2 and refined.evaluations >= 1
+
+
+def test_first_mode_files_load(tmp_path):
+    s = np.linspace(0, 1, 11)
+    mode = 0.3 * np.exp(-1j * 5 * s)
+    np.savez(tmp_path / "m.npz", amplitude=np.abs(mode), phase=np.angle(mode), s=s)
+    np.testing.assert_allclose(load_mode(str(tmp_path / "m.npz")).mode, mode)
+    np.savetxt(tmp_path / "m.csv", np.c_[s, np.abs(mode), np.angle(mode)], delimiter=",",
+               header="s,amplitude,phase", comments="")
+    loaded = load_mode(str(tmp_path / "m.csv"))
+    np.testing.assert_allclose(loaded.mode, mode)
+    assert isinstance(loaded, ModeData)
