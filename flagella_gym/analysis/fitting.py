@@ -90,7 +90,7 @@ def refine(data: ModeData, start: dict, run: RunSettings, max_evaluations: int =
 
     def objective(x: np.ndarray) -> float:
         nonlocal count
-        mu_a, eta, zeta = math.exp(x[0]), x[1], x[2]
+        mu_a, eta, zeta = math.exp(float(x[0])), float(x[1]), float(x[2])
         try:
             params = MotorParams(mu=start["mu"], mu_a=mu_a, eta=eta, zeta=zeta,
                                  f_star=start.get("f_star", 2.0))
