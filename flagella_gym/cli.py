@@ -213,9 +213,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
         env_kwargs["model"] = args.model
     changes = {"env_kwargs": env_kwargs, **{k: v for k, v in (
         ("total_timesteps", args.timesteps), ("n_envs", args.n_envs), ("seed", args.seed),
-        ("algorithm", args.algorithm)) if v is not None}}
+        ("algorithm", args.algorithm), ("warm_start_episodes", args.warm_start))
+        if v is not None}}
     if args.algorithm == "sac" and base.algorithm != "sac":
         changes["hyperparams"] = {}  # PPO's rollout settings mean nothing to SAC
+        changes.setdefault("warm_start_episodes", 0)
     config = dataclasses.replace(base, **changes)
     start = time.perf_counter()
     path = train(config, args.out, progress=not args.no_progress)
@@ -329,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--timesteps", type=int, help="total env steps")
     tr.add_argument("--n-envs", type=int, help="SubprocVecEnv workers")
     tr.add_argument("--seed", type=int)
+    tr.add_argument("--warm-start", type=int, metavar="EPISODES",
+                    help="scripted-controller episodes to clone before PPO (shipped: 20; 0: none)")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
 

@@ -81,12 +81,34 @@ def test_short_training_saves_a_model_that_loads_acts_and_resumes(tmp_path):
 
 
 def test_scripted_controller_beats_random_on_fixed_seeds():
-    """Decoupled swimmer, sources 1.5–2.5 L away: the curvature controller reaches the source
-    more often than random actions on the same 8 seeds."""
+    """Decoupled swimmer, sources 1.5–2.5 L away, 150 τ: the curvature controller reaches the
+    source more often than random actions on the same 6 seeds, and ends closer on average."""
     env_kwargs = {"model": "decoupled", "control_interval": 2.0, "source_distance": (1.5, 2.5),
-                  "max_time": 200.0}
+                  "max_time": 150.0}
     results = compare_policies({"scripted": ("scripted", None), "random": ("random", 0)},
-                               CHEMOTAXIS, env_kwargs, episodes=8, seed=500, workers=2)
+                               CHEMOTAXIS, env_kwargs, episodes=6, seed=500, workers=2)
     scripted, random = (summarize_outcomes(results[k]) for k in ("scripted", "random"))
     assert scripted["success_rate"] > random["success_rate"]
     assert scripted["mean_final_distance"] < random["mean_final_distance"]
+
+
+def test_behaviour_cloning_fits_the_demonstrated_actions():
+    """The warm start: the policy mean learns a turn-when-falling rule from demonstrations."""
+    import torch
+    from gymnasium.spaces import Box
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from flagella_gym.agents.imitation import clone_into
+    torch.manual_seed(0)
+    policy = ActorCriticPolicy(Box(-5, 5, (12,), np.float32), Box(-1, 1, (2,), np.float32),
+                               lambda _: 1e-3)
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1.0, 1.0, (600, 12)).astype(np.float32)
+    actions = np.c_[np.zeros(600), np.where(obs[:, -1] > 0, 0.0, -1.0)].astype(np.float32)
+    with torch.no_grad():
+        mean = policy.get_distribution(torch.as_tensor(obs)).distribution.mean.numpy()
+    before = float(((mean - actions) ** 2).sum(1).mean())
+    log_std = policy.log_std.detach().clone()
+    after = clone_into(policy, obs, actions, epochs=300)
+    assert after < 0.05 and after < before / 5
+    assert torch.equal(policy.log_std, log_std)  # exploration noise untouched

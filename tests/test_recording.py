@@ -118,3 +118,16 @@ def test_simulation_result_recording(tmp_path):
     np.testing.assert_array_equal(read_tensor(path, "kymograph/gamma"), ds["gamma"].values)
     with pytest.raises(ValueError, match="max_frames"):
         record_result(ds, str(tmp_path / "x.rrd"), max_frames=0)
+
+
+def test_demo_writes_a_verified_recording_and_a_picture(tmp_path, capsys):
+    from flagella_gym.cli import main
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    summary = __import__("json").loads(capsys.readouterr().out.strip().splitlines()[-1])
+    rrd = [f for f in os.listdir(tmp_path) if f.endswith(".rrd")]
+    png = [f for f in os.listdir(tmp_path) if f.endswith(".png")]
+    assert rrd and png and summary["rerun"].endswith(rrd[0])
+    _verify(str(tmp_path / rrd[0]))
+    steps, distance = read_scalars(str(tmp_path / rrd[0]))["scalars/distance_to_source"]
+    assert distance[-1] == pytest.approx(summary["final_distance"], rel=1e-12)
+    assert len(steps) == summary["steps"] + 1

@@ -37,10 +37,15 @@ class TrainConfig:
     seed: int = 0
     checkpoint_every: int = 5_000
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    # Episodes of the scripted controller to clone before RL (0: start from scratch).
+    warm_start_episodes: int = 0
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
+        if not isinstance(self.warm_start_episodes, int) or self.warm_start_episodes < 0:
+            raise ValueError("warm_start_episodes must be an integer in [0, inf), got "
+                             f"{self.warm_start_episodes!r}")
         for name in ("total_timesteps", "n_envs", "checkpoint_every"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
@@ -49,13 +54,16 @@ class TrainConfig:
 
 # The configuration of the policy shipped in flagella_gym/agents/policies/ (see agents/).
 # One decision per 2 τ (about 0.6 beat): the concentration change over a control interval is
-# then dominated by swimming, not by the head's wobble within the beat.
+# then dominated by swimming, not by the head's wobble within the beat.  PPO starts from a
+# behaviour clone of the scripted controller (20 episodes) and fine-tunes with a small
+# learning rate and clip range, so that its first, poorly informed updates cannot undo the
+# warm start.  From scratch, 12k steps left the mean return at −1 (scripted: +8.5).
 SHIPPED_CONFIG = TrainConfig(
     env_kwargs={"model": "decoupled", "control_interval": 2.0},
-    total_timesteps=40_000, n_envs=2, seed=0, checkpoint_every=4_096,
-    hyperparams={"n_steps": 256, "batch_size": 64, "n_epochs": 10, "learning_rate": 3e-4,
-                 "gamma": 0.98, "gae_lambda": 0.95, "ent_coef": 0.0,
-                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.5}})
+    total_timesteps=30_000, n_envs=2, seed=0, checkpoint_every=2_048, warm_start_episodes=20,
+    hyperparams={"n_steps": 256, "batch_size": 64, "n_epochs": 5, "learning_rate": 1e-4,
+                 "clip_range": 0.1, "gamma": 0.98, "gae_lambda": 0.95, "ent_coef": 0.0,
+                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}})
 
 
 def _single_thread() -> None:
@@ -114,6 +122,11 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
     else:
         model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
                     **config.hyperparams)
+        if config.warm_start_episodes:
+            _warm_start(model, config, log)
+    log_path = os.path.join(folder, "progress.csv")
+    if os.path.exists(log_path):  # SB3's CSV logger truncates: keep the earlier part
+        os.replace(log_path, os.path.join(folder, f"progress-until-{model.num_timesteps}.csv"))
     model.set_logger(configure(folder, ["csv"]))
     done = model.num_timesteps
     callbacks = [CheckpointCallback(max(1, config.checkpoint_every // config.n_envs),
@@ -127,6 +140,19 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
     finally:
         venv.close()
     return final
+
+
+def _warm_start(model, config: TrainConfig, log: Callable[[str], None]) -> None:
+    """Behaviour-clone the scripted controller into ``model``'s policy (PPO only)."""
+    if config.algorithm != "ppo":
+        raise ValueError("warm_start_episodes applies to algorithm 'ppo' only")
+    from .imitation import clone_into, collect_demonstrations
+    obs, actions = collect_demonstrations(config.env_id, config.env_kwargs,
+                                          config.warm_start_episodes, seed=20_000,
+                                          workers=config.n_envs)
+    error = clone_into(model.policy, obs, actions, seed=config.seed)
+    log(f"warm start: cloned the scripted controller from {len(obs)} steps "
+        f"(mean squared action error {error:.4f})")
 
 
 def _write_config(config: TrainConfig, folder: str) -> None:
