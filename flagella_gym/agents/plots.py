@@ -22,15 +22,16 @@ def plot_evaluation(results: dict[str, Sequence[EpisodeOutcome]], path: str,
     per episode)."""
     names = list(results)
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    colours = [f"C{k}" for k in range(len(names))]  # one colour per policy in every panel
     rates = [np.mean([o.success for o in results[n]]) for n in names]
-    axes[0].bar(names, rates, color=["tab:green", "tab:blue", "tab:gray"][:len(names)])
+    axes[0].bar(names, rates, color=colours)
     axes[0].set(ylim=(0, 1), ylabel="success rate", title="reached the source")
     for k, n in enumerate(names):
         times = [o.time for o in results[n] if o.success]
         final = [o.final_distance for o in results[n]]
         jitter = np.linspace(-0.15, 0.15, max(len(final), 1))
-        axes[1].scatter(k + jitter[:len(times)], times, s=10)
-        axes[2].scatter(k + jitter, final, s=10)
+        axes[1].scatter(k + jitter[:len(times)], times, s=10, color=colours[k])
+        axes[2].scatter(k + jitter, final, s=10, color=colours[k])
     axes[1].set(xticks=range(len(names)), xticklabels=names, ylabel="time to source (τ)",
                 title="successful episodes")
     axes[2].set(xticks=range(len(names)), xticklabels=names, ylabel="final distance (L)",
