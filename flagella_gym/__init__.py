@@ -1,7 +1,10 @@
 """flagella-gym: swimming sperm and cilia from first principles, as Gymnasium environments.
 
 Physics (``flagella_gym.physics``), time stepping (``flagella_gym.numerics``), simulation
-drivers and results (``flagella_gym.simulation``), analysis (``flagella_gym.analysis``).
+drivers and results (``flagella_gym.simulation``), analysis and fitting
+(``flagella_gym.analysis``), environments (``flagella_gym.envs``), rerun recordings
+(``flagella_gym.recording``), controllers and RL agents (``flagella_gym.agents``), parameter
+sweeps on Dask (``flagella_gym.sweeps``), the command line (``flagella_gym.cli``).
 """
 
 from gymnasium.envs.registration import register as _register

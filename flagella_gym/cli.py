@@ -1,4 +1,4 @@
-"""Command line: ``flagella-gym simulate | bench | plot | demo``.
+"""Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | train | evaluate | bench``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """

@@ -89,7 +89,7 @@ class RecordEpisode(gym.Wrapper):
         field = getattr(env, "field", None)
         if field is not None:
             centre = 0.5 * (env.source + env.head_state()["head"])
-            half = 0.5 * float(np.linalg.norm(env.source - centre)) * 2 + 3.0
+            half = float(np.linalg.norm(env.source - centre)) + 3.0  # 3 L beyond both ends
             lo, hi = centre - half, centre + half
             d = (hi - lo) / _FIELD_PIXELS
             xs = lo[0] + d[0] * (np.arange(_FIELD_PIXELS) + 0.5)
