@@ -24,9 +24,14 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
+import sys
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10
+    import tomli as tomllib
 
 from ..models import MODEL_NAMES
 from ..parameters import MotorParams, SwimmerParams, check_range
