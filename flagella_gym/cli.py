@@ -228,12 +228,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .agents.evaluation import compare_policies, format_table, summarize_outcomes
-    from .agents.training import SHIPPED_POLICY, config_from_json
+    from .agents.training import SHIPPED_POLICY, policy_config
     policy = args.policy or SHIPPED_POLICY
     if not os.path.exists(policy):
         raise ValueError(f"policy: no trained model at {policy!r} (train one with "
                          "`flagella-gym train`)")
-    config = config_from_json(os.path.join(os.path.dirname(policy), "config.json"))
+    config = policy_config(policy)
+    if config is None:
+        raise ValueError(f"policy: no config.json beside {policy!r} (use a run folder's model.zip)")
     env_kwargs = dict(config.env_kwargs, model=args.model)
     policies = {"shipped": ("shipped", policy), "scripted": ("scripted", None),
                 "random": ("random", args.seed)}

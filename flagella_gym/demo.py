@@ -18,7 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .agents.evaluation import build_policy, run_episode  # noqa: E402
-from .agents.training import SHIPPED_POLICY, config_from_json  # noqa: E402
+from .agents.training import SHIPPED_POLICY, policy_config  # noqa: E402
+from .envs.fields import FIELD_CMAP, LOG_C_LIMITS  # noqa: E402
 from .recording import RecordEpisode  # noqa: E402
 
 __all__ = ["run_demo"]
@@ -29,9 +30,8 @@ def run_demo(out: str, model: str = "decoupled", seed: int = 10_000,
     """Run, record and draw one episode into folder ``out``; returns the summary."""
     import flagella_gym  # noqa: F401
     shipped = os.path.exists(SHIPPED_POLICY)
-    config = config_from_json(os.path.join(os.path.dirname(SHIPPED_POLICY), "config.json")) \
-        if shipped else None
-    env_kwargs = dict(config.env_kwargs if shipped else {"control_interval": 2.0}, model=model)
+    config = policy_config(SHIPPED_POLICY) if shipped else None
+    env_kwargs = dict(config.env_kwargs if config else {"control_interval": 2.0}, model=model)
     env = RecordEpisode(gym.make("flagella_gym/Chemotaxis-v0", **env_kwargs), out,
                         name_prefix="chemotaxis")
     policy = build_policy(("shipped", SHIPPED_POLICY) if shipped else ("scripted", None), env)
@@ -63,9 +63,9 @@ def _draw(env, distances: np.ndarray, path: str, name: str) -> None:
     lo = np.minimum(head_path.min(0), env.source) - 1.5
     hi = np.maximum(head_path.max(0), env.source) + 1.5
     xs, ys = np.linspace(lo[0], hi[0], 200), np.linspace(lo[1], hi[1], 200)
-    c = env.field.concentration(np.stack(np.meshgrid(xs, ys), -1))
-    mesh = ax.pcolormesh(xs, ys, np.log10(np.maximum(c, 1e-3)), cmap="Purples", vmin=-2,
-                         vmax=0, shading="auto", rasterized=True)
+    mesh = ax.pcolormesh(xs, ys, env.field.log_concentration(xs, ys), cmap=FIELD_CMAP,
+                         vmin=LOG_C_LIMITS[0], vmax=LOG_C_LIMITS[1], shading="auto",
+                         rasterized=True)
     fig.colorbar(mesh, ax=ax, label="log10 concentration")
     ax.add_patch(plt.Circle(env.source, env.source_radius, fill=False, color="goldenrod"))
     ax.plot(*env.source, marker="*", color="gold", markersize=14, markeredgecolor="k")

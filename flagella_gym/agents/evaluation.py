@@ -8,14 +8,14 @@ trained SB3 model or a scripted controller from :mod:`.controllers`.  Episodes u
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["EpisodeOutcome", "run_episode", "evaluate_policy", "summarize_outcomes",
-           "format_table", "outcome_dicts", "build_policy", "compare_policies"]
+__all__ = ["EpisodeOutcome", "run_episode", "summarize_outcomes", "format_table",
+           "build_policy", "compare_policies"]
 
 
 @dataclass(frozen=True)
@@ -58,16 +58,6 @@ def run_episode(env: gym.Env, policy, seed: int, deterministic: bool = True,
                           solver_failed=bool(info["solver_failed"]))
 
 
-def evaluate_policy(make_env: Callable[[], gym.Env], policy, episodes: int, seed: int = 0,
-                    deterministic: bool = True) -> list[EpisodeOutcome]:
-    """``episodes`` episodes of a fresh env from ``make_env`` on seeds ``seed …``."""
-    env = make_env()
-    try:
-        return [run_episode(env, policy, seed + i, deterministic) for i in range(episodes)]
-    finally:
-        env.close()
-
-
 def summarize_outcomes(outcomes: Sequence[EpisodeOutcome]) -> dict[str, float]:
     """success_rate, mean_time (τ, over successful episodes; NaN if none), mean_final_distance
     (L), mean_return, episodes, solver_failures."""
@@ -88,11 +78,6 @@ def format_table(rows: dict[str, dict[str, float]]) -> str:
         lines.append(f"| {name} | {r['success_rate']:.2f} | {r['mean_time']:.0f} | "
                      f"{r['mean_final_distance']:.2f} | {r['mean_return']:.2f} |")
     return "\n".join(lines)
-
-
-def outcome_dicts(outcomes: Sequence[EpisodeOutcome]) -> list[dict]:
-    """Plain dicts (for JSON)."""
-    return [asdict(o) for o in outcomes]
 
 
 # -- several policies on the same seeds, in worker processes ---------------------------------
@@ -123,11 +108,10 @@ def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeO
     os.environ["OMP_NUM_THREADS"] = "1"
     import flagella_gym  # noqa: F401  (registers the ids in the worker)
     env = gym.make(env_id, **env_kwargs)
+    if spec[0] == "random":  # one generator per episode: results independent of scheduling
+        spec = ("random", seed)
     try:
-        policy = build_policy(spec, env)
-        if spec[0] == "random":  # one generator per episode: results independent of scheduling
-            policy = build_policy(("random", seed), env)
-        return name, run_episode(env, policy, seed)
+        return name, run_episode(env, build_policy(spec, env), seed)
     finally:
         env.close()
 

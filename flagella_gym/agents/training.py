@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
 __all__ = ["TrainConfig", "train", "load_policy", "SHIPPED_CONFIG", "SHIPPED_POLICY",
-           "config_from_json"]
+           "policy_config"]
 
 # The trained chemotaxis policy that ships with the package (model.zip + config.json).
 SHIPPED_POLICY = os.path.join(os.path.dirname(__file__), "policies", "chemotaxis-ppo", "model.zip")
@@ -169,8 +169,12 @@ def _write_config(config: TrainConfig, folder: str) -> None:
         json.dump(data, f, indent=2)
 
 
-def config_from_json(path: str) -> TrainConfig:
-    """The :class:`TrainConfig` stored in a run folder's (or the shipped) ``config.json``."""
+def policy_config(model_path: str) -> TrainConfig | None:
+    """The :class:`TrainConfig` in the ``config.json`` beside a ``model.zip`` (a run folder or
+    the shipped policy), or None when there is none."""
+    path = os.path.join(os.path.dirname(model_path), "config.json")
+    if not os.path.exists(path):
+        return None
     with open(path) as f:
         return TrainConfig(**json.load(f))
 
@@ -179,9 +183,6 @@ def load_policy(path: str):
     """Load a trained SB3 model (PPO or SAC, from the run's ``config.json`` when present)."""
     from stable_baselines3 import PPO, SAC
     _single_thread()
-    config_path = os.path.join(os.path.dirname(path), "config.json")
-    algorithm = "ppo"
-    if os.path.exists(config_path):
-        with open(config_path) as f:
-            algorithm = json.load(f).get("algorithm", "ppo")
+    config = policy_config(path)
+    algorithm = config.algorithm if config else "ppo"
     return (PPO if algorithm == "ppo" else SAC).load(path, device="cpu")
