@@ -119,7 +119,7 @@ def fit(data: ModeData, store, refine_fit: bool = False, max_evaluations: int = 
     from ..physics.stability import bifurcation_parameter
     ranking = rank_sweep(data, store)
     best = ranking[0]
-    record = next(r for r in store.records() if r["run_id"] == best["run_id"])
+    record = store.record(best["run_id"])
     run = RunSettings(float(record["t_end"]), int(record["points"]),
                       float(record.get("rtol", 1e-6)), float(record.get("save_every", 0.01)))
     mode = store.mode(best["run_id"])

@@ -82,12 +82,13 @@ def run_runs(runs: list[Run], store_path: str, scheduler: str | None = None,
                 try:
                     record = future.result()
                 except (Exception, FutureCancelledError) as exc:  # e.g. a worker died
-                    record = {"run_id": run.run_id, "model": run.model, **run.params,
-                              "t_end": run.t_end, "points": run.points, "status": "failed",
+                    record = {**run.record_stub(), "status": "failed",
                               "failure_reason": f"worker: {type(exc).__name__}: {exc}"}
                 store.write_record(record)
-    summary = store.write_summary()
-    records = [r for r in store.records() if r["run_id"] in {x.run_id for x in runs}]
+    all_records = store.records()
+    summary = store.write_summary(all_records)
+    ids = {r.run_id for r in runs}
+    records = [r for r in all_records if r["run_id"] in ids]
     return {"runs": len(runs), "already_done": len(runs) - len(todo), "computed": len(todo),
             "completed": sum(r["status"] == "completed" for r in records),
             "failed": sum(r["status"] != "completed" for r in records), "summary": summary}

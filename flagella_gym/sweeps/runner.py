@@ -44,9 +44,7 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
     """Simulate ``run``, write its mode (and arrays) into the store, return its record."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     store = SweepStore(store_path)
-    record: dict[str, Any] = {"run_id": run.run_id, "model": run.model, **run.params,
-                              "t_end": run.t_end, "points": run.points, "rtol": run.rtol,
-                              "save_every": run.save_every}
+    record = run.record_stub()
     start = time.perf_counter()
     try:
         ds = simulate_run(run)

@@ -60,6 +60,11 @@ class Run:
         text = json.dumps(asdict(self), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    def record_stub(self) -> dict[str, Any]:
+        """The fields every record of this run starts with: id, model, parameters, settings."""
+        return {"run_id": self.run_id, "model": self.model, **self.params, "t_end": self.t_end,
+                "points": self.points, "rtol": self.rtol, "save_every": self.save_every}
+
     def parameters(self) -> MotorParams | SwimmerParams:
         """The validated parameter object of this run."""
         cls = MotorParams if self.model == "rd" else SwimmerParams

@@ -91,6 +91,11 @@ class SweepStore:
                 f.write(text)
         atomic_write(self.file("record", record["run_id"]), write)
 
+    def record(self, run_id: str) -> dict[str, Any]:
+        """One run's record."""
+        with open(self.file("record", run_id)) as f:
+            return json.load(f)
+
     def records(self) -> list[dict[str, Any]]:
         out = []
         for path in sorted(glob.glob(os.path.join(self.path, "records", "*.json"))):
@@ -105,18 +110,18 @@ class SweepStore:
         atomic_write(os.path.join(self.path, "spec.json"), write)
 
     # -- summary table -----------------------------------------------------------------
-    def summary(self) -> pd.DataFrame:
-        """One row per record: run_id, model, parameters, status, reason and measures
-        (nested dicts flattened with dots)."""
-        rows = self.records()
+    def summary(self, records: list[dict[str, Any]] | None = None) -> pd.DataFrame:
+        """One row per record (``records``: already read ones, default all): run_id, model,
+        parameters, status, reason and measures (nested dicts flattened with dots)."""
+        rows = self.records() if records is None else records
         if not rows:
             return pd.DataFrame(columns=["run_id", "status"])
         return pd.json_normalize(rows).sort_values("run_id").reset_index(drop=True)
 
-    def write_summary(self) -> str:
+    def write_summary(self, records: list[dict[str, Any]] | None = None) -> str:
         """Rebuild ``summary.parquet`` from the records; returns its path."""
         path = os.path.join(self.path, "summary.parquet")
-        table = self.summary()
+        table = self.summary(records)
         atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
         return path
 
