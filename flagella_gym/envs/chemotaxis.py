@@ -83,8 +83,10 @@ class ChemotaxisEnv(SwimmerEnv):
         return float(self.field.concentration(point))
 
     def _extra_obs(self) -> list[float]:
-        c = max(self.concentration(self.head_state()["head"]), 1e-12)
+        c = self.concentration(self.head_state()["head"])
         previous = getattr(self, "_c_prev", c)
+        self._c_prev = c  # the next observation's "before"
+        c, previous = max(c, 1e-12), max(previous, 1e-12)
         return [math.log(c) / 5.0, 10.0 * (math.log(c) - math.log(previous))]
 
     def _on_reset(self) -> None:
@@ -119,11 +121,6 @@ class ChemotaxisEnv(SwimmerEnv):
             * self.control_interval
         return progress + bonus + energy, {"progress": progress, "bonus": bonus,
                                            "energy": energy}
-
-    def _observation(self) -> np.ndarray:
-        obs = super()._observation()
-        self._c_prev = self.concentration(self.head_state()["head"])
-        return obs
 
     def _terminated(self, after: dict) -> bool:
         return self.field_kind != "linear" and self._distance(after["head"]) < self.source_radius

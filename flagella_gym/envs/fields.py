@@ -18,7 +18,12 @@ import numpy as np
 
 from ..parameters import check_range
 
-__all__ = ["Field", "PointSource", "GaussianBlob", "LinearGradient"]
+__all__ = ["Field", "PointSource", "GaussianBlob", "LinearGradient", "LOG_C_LIMITS",
+           "FIELD_CMAP"]
+
+#: Colour scale every picture of a field uses: log10 c from 10⁻² to 1, matplotlib "Purples".
+LOG_C_LIMITS = (-2.0, 0.0)
+FIELD_CMAP = "Purples"
 
 
 class Field:
@@ -31,6 +36,12 @@ class Field:
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """∇c at ``points`` (..., 2) -> (..., 2)."""
         raise NotImplementedError
+
+    def log_concentration(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """log10 c on the grid ``xs`` (w,) × ``ys`` (h,) -> (h, w), floored at the bottom of
+        :data:`LOG_C_LIMITS` (for pictures)."""
+        grid = np.stack(np.meshgrid(xs, ys), axis=-1)
+        return np.log10(np.maximum(self.concentration(grid), 10.0 ** LOG_C_LIMITS[0]))
 
 
 @dataclass(frozen=True)

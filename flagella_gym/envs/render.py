@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .fields import FIELD_CMAP, LOG_C_LIMITS  # noqa: E402
+
 __all__ = ["render_frame"]
 
 
@@ -23,10 +25,9 @@ def render_frame(env, size: int = 480, half_width: float = 6.0) -> np.ndarray:
     if field is not None:
         xs = np.linspace(lo[0], hi[0], 120)
         ys = np.linspace(lo[1], hi[1], 120)
-        grid = np.stack(np.meshgrid(xs, ys), axis=-1)
-        log_c = np.log10(np.maximum(field.concentration(grid), 1e-3))
+        log_c = field.log_concentration(xs, ys)
         ax.imshow(log_c, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]),
-                  cmap="Purples", vmin=-2.0, vmax=0.0)
+                  cmap=FIELD_CMAP, vmin=LOG_C_LIMITS[0], vmax=LOG_C_LIMITS[1])
         ax.plot(*env.source, marker="*", color="gold", markersize=14, markeredgecolor="k")
     path = np.array(env._path)
     ax.plot(path[:, 0], path[:, 1], color="tab:orange", lw=1.5)

@@ -16,8 +16,9 @@ import gymnasium as gym
 import numpy as np
 import rerun as rr
 
-from ..results import head_frame_centreline
-from .layout import close_stream, colour_image, episode_blueprint, flip, new_stream, set_times
+from ..envs.fields import FIELD_CMAP, LOG_C_LIMITS
+from .layout import (close_stream, colour_image, episode_blueprint, flip, log_flagellum, log_lab,
+                     new_stream, set_times)
 
 __all__ = ["RecordEpisode"]
 
@@ -94,10 +95,8 @@ class RecordEpisode(gym.Wrapper):
             d = (hi - lo) / _FIELD_PIXELS
             xs = lo[0] + d[0] * (np.arange(_FIELD_PIXELS) + 0.5)
             ys = hi[1] - d[1] * (np.arange(_FIELD_PIXELS) + 0.5)   # row 0 at the top
-            grid = np.stack(np.meshgrid(xs, ys), axis=-1)
-            log_c = np.log10(np.maximum(field.concentration(grid), 1e-3))
-            rec.log("lab/field", rr.Image(colour_image(log_c, -2.0, 0.0, "Purples"),
-                                          draw_order=-10.0), static=True)
+            image = colour_image(field.log_concentration(xs, ys), *LOG_C_LIMITS, FIELD_CMAP)
+            rec.log("lab/field", rr.Image(image, draw_order=-10.0), static=True)
             rec.log("lab/field", rr.Transform3D(translation=[lo[0], -hi[1], 0.0],
                                                 scale=[d[0], d[1], 1.0]), static=True)
             rec.log("lab/source", rr.Points2D(flip(env.source), radii=getattr(
@@ -108,18 +107,9 @@ class RecordEpisode(gym.Wrapper):
         env, rec = self.env.unwrapped, self._rec
         f = env.swimmer_fields()
         set_times(rec, step, info["time"])
-        head = np.asarray(info["head_position"])
-        rec.log("lab/swimmer", rr.LineStrips2D([flip(np.stack([f["x"], f["y"]], -1))],
-                                               colors=[[20, 20, 20]], radii=0.008))
-        rec.log("lab/head", rr.Points2D(flip(head), radii=env.base_params.head_major,
-                                        colors=[[31, 119, 180]]))
-        rec.log("lab/path", rr.LineStrips2D([flip(np.array(env.head_path()))],
-                                            colors=[[255, 127, 14]], radii=0.01))
-        hx, hy = head_frame_centreline(f["gamma"], f["s"])
-        rec.log("head_frame/shape", rr.LineStrips2D([flip(np.stack([hx, hy], -1))],
-                                                    radii=0.008))
-        for name in ("gamma", "n_plus", "n_minus"):
-            rec.log(f"flagellum/{name}", rr.BarChart(f[name], abscissa=f["s"]))
+        log_lab(rec, f["x"], f["y"], np.asarray(info["head_position"]),
+                env.base_params.head_major, np.array(env.head_path()))
+        log_flagellum(rec, f["s"], f["gamma"], f["n_plus"], f["n_minus"])
         self._kymo.append(f["gamma"].copy())
         self._log_scalars(info, reward, action)
 

@@ -30,7 +30,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 __all__ = ["APPLICATION_ID", "flip", "new_stream", "set_times", "colour_image",
-           "episode_blueprint", "result_blueprint", "close_stream"]
+           "log_flagellum", "log_lab", "episode_blueprint", "result_blueprint", "close_stream"]
 
 APPLICATION_ID = "flagella-gym"
 
@@ -69,6 +69,25 @@ def set_times(rec: rr.RecordingStream, step: int, sim_time: float) -> None:
     """Position ``rec`` on both timelines (sim_time in τ, shown as seconds)."""
     rec.set_time("step", sequence=int(step))
     rec.set_time("sim_time", duration=float(sim_time))
+
+
+def log_flagellum(rec: rr.RecordingStream, s: np.ndarray, gamma: np.ndarray,
+                  n_plus: np.ndarray, n_minus: np.ndarray) -> None:
+    """The head-frame shape and γ, n⁺, n⁻ along s (arrays (m,)) at the current time."""
+    from ..results import head_frame_centreline
+    hx, hy = head_frame_centreline(gamma, s)
+    rec.log("head_frame/shape", rr.LineStrips2D([flip(np.stack([hx, hy], -1))], radii=0.008))
+    for name, values in (("gamma", gamma), ("n_plus", n_plus), ("n_minus", n_minus)):
+        rec.log(f"flagellum/{name}", rr.BarChart(values, abscissa=s))
+
+
+def log_lab(rec: rr.RecordingStream, x: np.ndarray, y: np.ndarray, head: np.ndarray,
+            head_radius: float, path: np.ndarray) -> None:
+    """Lab-frame centreline (m,), head centre (2,) and head path (n, 2), L."""
+    rec.log("lab/swimmer", rr.LineStrips2D([flip(np.stack([x, y], -1))], colors=[[20, 20, 20]],
+                                           radii=0.008))
+    rec.log("lab/head", rr.Points2D(flip(head), radii=head_radius, colors=[[31, 119, 180]]))
+    rec.log("lab/path", rr.LineStrips2D([flip(path)], colors=[[255, 127, 14]], radii=0.01))
 
 
 def colour_image(values: np.ndarray, vmin: float, vmax: float, cmap: str) -> np.ndarray:

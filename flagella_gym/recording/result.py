@@ -12,8 +12,7 @@ import rerun as rr
 import xarray as xr
 
 from ..analysis.swimming import head_centre
-from ..results import head_frame_centreline
-from .layout import close_stream, flip, new_stream, result_blueprint, set_times
+from .layout import close_stream, log_flagellum, log_lab, new_stream, result_blueprint, set_times
 
 __all__ = ["record_result"]
 
@@ -51,20 +50,11 @@ def _log_frames(rec: rr.RecordingStream, ds: xr.Dataset, stride: int, swimming: 
     s = ds["s"].values
     times = ds["time"].values
     gamma, n_plus, n_minus = (ds[k].values for k in ("gamma", "n_plus", "n_minus"))
-    hx, hy = head_frame_centreline(gamma, s)
     head = head_centre(ds) if swimming else None
     for k, i in enumerate(range(0, len(times), stride)):
         set_times(rec, k, times[i])
-        rec.log("head_frame/shape", rr.LineStrips2D([flip(np.stack([hx[i], hy[i]], -1))],
-                                                    radii=0.008))
-        for name, values in (("gamma", gamma), ("n_plus", n_plus), ("n_minus", n_minus)):
-            rec.log(f"flagellum/{name}", rr.BarChart(values[i], abscissa=s))
+        log_flagellum(rec, s, gamma[i], n_plus[i], n_minus[i])
         if head is not None:
-            lab = np.stack([ds["x"].values[i], ds["y"].values[i]], -1)
-            rec.log("lab/swimmer", rr.LineStrips2D([flip(lab)], colors=[[20, 20, 20]],
-                                                   radii=0.008))
-            rec.log("lab/head", rr.Points2D(flip(head[i]), radii=ds.attrs["head_major"],
-                                            colors=[[31, 119, 180]]))
-            rec.log("lab/path", rr.LineStrips2D([flip(head[:i + 1:stride])],
-                                                colors=[[255, 127, 14]], radii=0.01))
+            log_lab(rec, ds["x"].values[i], ds["y"].values[i], head[i],
+                    float(ds.attrs["head_major"]), head[:i + 1:stride])
 
