@@ -7,12 +7,18 @@ drivers and results (``flagella_gym.simulation``), analysis and fitting
 sweeps on Dask (``flagella_gym.sweeps``), the command line (``flagella_gym.cli``).
 """
 
-from gymnasium.envs.registration import register as _register
+from . import _numba_cache
 
-from .parameters import MotorParams, SwimmerParams, preset
+_numba_cache.configure()  # before any compiled function is defined (see the module)
+
+from gymnasium.envs.registration import register as _register  # noqa: E402
+
+from .parameters import MotorParams, SwimmerParams, preset  # noqa: E402
 
 __version__ = "0.1.0"
 
-_register(id="flagella_gym/Swim-v0", entry_point="flagella_gym.envs.swim:SwimEnv")
-_register(id="flagella_gym/Chemotaxis-v0", entry_point="flagella_gym.envs.chemotaxis:ChemotaxisEnv")
+_register(id="flagella_gym/Swim-v0", entry_point="flagella_gym.envs.swim:SwimEnv",
+          vector_entry_point="flagella_gym.envs.batched:swim_vector_env")
+_register(id="flagella_gym/Chemotaxis-v0", entry_point="flagella_gym.envs.chemotaxis:ChemotaxisEnv",
+          vector_entry_point="flagella_gym.envs.batched:chemotaxis_vector_env")
 __all__ = ["MotorParams", "SwimmerParams", "preset", "__version__"]

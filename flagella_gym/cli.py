@@ -59,7 +59,9 @@ def _add_swimmer_args(p: argparse.ArgumentParser) -> None:
 def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--t-end", type=float, default=100.0, help="simulated time, τ (default 100)")
     p.add_argument("--points", type=int, default=101, help="arclength points (default 101)")
-    p.add_argument("--rtol", type=float, default=1e-6, help="IDA relative tolerance")
+    p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
+    p.add_argument("--integrator", choices=("bdf", "ida"), default="bdf",
+                   help="compiled BDF (default) or SUNDIALS IDA throughout")
     p.add_argument("--save-every", type=float, default=0.01, help="output interval, τ")
     p.add_argument("--out", help="write the result to this netCDF file")
     p.add_argument("--plot", help="also write kymographs to this PNG")
@@ -86,7 +88,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .results import save
     from .simulation import SolverOptions, simulate
     params = _model_params(args)
-    options = SolverOptions(points=args.points, rtol=args.rtol)
+    options = SolverOptions(points=args.points, rtol=args.rtol, integrator=args.integrator)
     ds = simulate(args.model, params, args.t_end, options=options, save_every=args.save_every)
     summary = summarize(ds)
     if args.model != "rd" and ds.attrs["status"] == "completed":
@@ -270,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="benchmarks against in-run baselines")
     bench_kinds = bench.add_subparsers(dest="kind", required=True)
-    brd = bench_kinds.add_parser("rd", help="IDA RD solver vs the notebook formulation")
+    brd = bench_kinds.add_parser("rd", help="RD solver (BDF and IDA) vs the notebook formulation")
     brd.add_argument("--json", action="store_true", help="print only the JSON report")
     brd.add_argument("--sample", type=int, default=10, help="paper-grid runs to sample")
     brd.add_argument("--seed", type=int, default=0)

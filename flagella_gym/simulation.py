@@ -1,7 +1,7 @@
 """Simulation drivers: a stateful :class:`Simulation` (advance in chunks, change parameters,
 snapshot and restore) for the RD, chemoEH and decoupled models, and ``simulate`` for whole runs.
 
-A run IDA cannot finish is returned, not raised: the Dataset holds everything up to the failure
+A run the solver cannot finish is returned, not raised: the Dataset holds everything up to the failure
 with ``status = "failed"`` and the reason.
 """
 
@@ -15,11 +15,13 @@ import numpy as np
 import xarray as xr
 
 from .models import MODEL_NAMES, ModelAdapter, adapter
+from .numerics.bdf import BDFSolver
 from .numerics.consistency import consistent_state
-from .numerics.ida import DAESolver, SolverFailure
+from .numerics.ida import DAESolver
+from .numerics.solver import SolverFailure
 from .parameters import MotorParams, SwimmerParams, check_range
 from .physics import chemoeh, rd
-from .physics.decoupled import rigid_body_velocity_one
+from .physics.decoupled import body_vector, body_velocity, pose_step
 from .results import make_dataset
 
 __all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
@@ -32,7 +34,7 @@ class SolverOptions:
 
     Attributes:
         points: arclength nodes m (≥ 5); the paper uses 101.
-        rtol: IDA relative tolerance, (0, 0.1).
+        rtol: relative tolerance, (0, 0.1).
         atol_shape: absolute tolerance on angles γ, θ (rad).
         atol_motors: absolute tolerance on the bound fractions n± (which range over
             ~1e-3 … 0.5); tighter values cost steps without changing the limit cycle
@@ -41,6 +43,9 @@ class SolverOptions:
             chemoEH auxiliaries); they are excluded from the error test, so this only sets
             how tightly Newton converges them.
         max_steps: internal steps allowed between two outputs.
+        integrator: "bdf" (compiled variable-order BDF, :mod:`flagella_gym.numerics.bdf`;
+            hands the rare sub-resolution transients to IDA) or "ida" (SUNDIALS IDA
+            throughout).  Same residuals, bands and tolerances.
     """
 
     points: int = 101
@@ -49,8 +54,12 @@ class SolverOptions:
     atol_motors: float = 1e-6
     atol_forces: float = 1e-6
     max_steps: int = 200_000
+    integrator: str = "bdf"
 
     def __post_init__(self) -> None:
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {tuple(INTEGRATORS)}, "
+                             f"got {self.integrator!r}")
         if not isinstance(self.points, (int, np.integer)) or self.points < 5:
             raise ValueError(f"points must be an integer in [5, inf), got {self.points!r}")
         check_range("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
@@ -62,6 +71,10 @@ class SolverOptions:
         return replace(self, **changes)
 
 
+#: Integrator classes by name (both take the same arguments; see SolverOptions).
+INTEGRATORS = {"bdf": BDFSolver, "ida": DAESolver}
+
+
 def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray:
     """Output grid t0 + k·save_every up to t_end inclusive, shape (n,) (n ≥ 1)."""
     check_range("t_end", t_end, low=t0, low_open=True)
@@ -70,18 +83,12 @@ def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray
     return t0 + save_every * np.arange(1, count + 1)
 
 
-def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
-    """Rotate the 2-vector ``v`` by ``angle`` (rad)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-
-
 @dataclass(frozen=True)
 class Snapshot:
     """Everything needed to continue a simulation exactly where it was (picklable).
 
-    IDA objects do not pickle, so a snapshot holds the consistent state (t, y, y') and the
-    decoupled swimmer's rigid-body pose; restoring re-initialises IDA from it.
+    A snapshot holds the consistent state (t, y, y') and the decoupled swimmer's rigid-body
+    pose (IDA objects do not pickle); restoring starts a fresh step history from it.
     """
 
     model: str
@@ -94,14 +101,14 @@ class Snapshot:
 
 
 def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
-            y: np.ndarray, yp: np.ndarray) -> DAESolver:
+            y: np.ndarray, yp: np.ndarray) -> BDFSolver | DAESolver:
     points = options.points
-    return DAESolver(model.residual, model.pack_params(params, points), t, y, yp,
-                     lband=model.lband, uband=model.uband,
-                     algebraic=model.algebraic_mask(points), rtol=options.rtol,
-                     atol=model.atol(points, options.atol_shape, options.atol_motors,
-                                     options.atol_forces),
-                     nonnegative=model.motor_mask(points), max_steps=options.max_steps)
+    extra = {"yp_band": model.yp_band} if options.integrator == "bdf" else {}
+    return INTEGRATORS[options.integrator](
+        model.residual, model.pack_params(params, points), t, y, yp, lband=model.lband,
+        uband=model.uband, algebraic=model.algebraic_mask(points), rtol=options.rtol,
+        atol=model.atol(points, options.atol_shape, options.atol_motors, options.atol_forces),
+        nonnegative=model.motor_mask(points), max_steps=options.max_steps, **extra)
 
 
 def _check_params(model: str, params: MotorParams) -> None:
@@ -113,7 +120,7 @@ def _check_params(model: str, params: MotorParams) -> None:
 
 
 class Simulation:
-    """One swimmer (or head-frame flagellum) integrated by IDA, advanced in chunks.
+    """One swimmer (or head-frame flagellum), integrated in chunks.
 
     Args:
         model: "rd", "chemoeh" or "decoupled".
@@ -178,42 +185,31 @@ class Simulation:
     # -- stepping ----------------------------------------------------------------------
     def advance(self, t: float) -> None:
         """Integrate to time ``t``.  Raises :class:`SolverFailure` (state kept at the last
-        good time) if IDA cannot get there."""
+        good time) if the solver cannot get there."""
         if self.model != "decoupled":
             self._solver.advance(t)
             return
         # Trapezoid rule on the pose.  The body-frame velocity depends on the shape only, so
-        # each sub-step evaluates it once and the next sub-step reuses it.
+        # each sub-step evaluates it once and the next sub-step reuses it.  (The batched
+        # driver, flagella_gym.numerics.batch, runs the same loop compiled, bit for bit.)
         if self._body_cache is None or self._body_cache[0] != self._solver.t:
             self._body_cache = (self._solver.t, self._body_velocity(self._solver.y))
         while self._solver.t < t - 1e-12:
             t_prev, before = self._body_cache
             y, _ = self._solver.advance(min(t, t_prev + self.body_dt))
             after = self._body_velocity(y)
-            dt = self._solver.t - t_prev
-            theta_old = self._pose[2]
-            theta_new = theta_old + 0.5 * dt * (before[2] + after[2])
-            self._pose[:2] += 0.5 * dt * (_rotate(before[:2], theta_old)
-                                          + _rotate(after[:2], theta_new))
-            self._pose[2] = theta_new
+            pose_step(self._pose, before, after, self._solver.t - t_prev)
             self._body_cache = (self._solver.t, after)
 
     def _body_velocity(self, y: np.ndarray) -> np.ndarray:
-        """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0).
-
-        γ_t comes from the moment balance for y (exact for the model), not from IDA's y′,
-        which at an output time is the derivative of an interpolant and noticeably noisier.
-        """
-        f = rd.unpack(y)
-        gamma = f["gamma"]
-        gamma_t = rd.shear_rate(gamma, f["n_plus"], f["n_minus"], self.params)
-        return rigid_body_velocity_one(gamma, gamma_t, 0.0, self.params)
+        """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0)."""
+        return body_velocity(y, self._solver.params, body_vector(self.params))
 
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
 
         The differential state (shape, motors, pose) is kept; internal forces and rates are
-        made consistent with the new parameters before IDA restarts.
+        made consistent with the new parameters before the solver restarts.
         """
         _check_params(self.model, params)
         y, yp = self._consistent(self.t, self._solver.y, self._solver.yp, params)
@@ -237,7 +233,7 @@ class Simulation:
     def snapshot(self) -> Snapshot:
         """A picklable copy of the current state.
 
-        IDA's step history cannot be saved, so a restored copy restarts IDA from (t, y, y').
+        The step history is not saved, so a restored copy restarts from (t, y, y').
         The live solver restarts here too: the original and every copy restored from this
         snapshot then continue bit-for-bit identically.
         """
@@ -254,26 +250,37 @@ class Simulation:
     # -- whole runs --------------------------------------------------------------------
     def run(self, t_end: float, save_every: float = 0.01) -> xr.Dataset:
         """Advance to ``t_end`` saving every ``save_every``; returns the result Dataset."""
-        times = output_times(t_end, save_every, self.t)
+        t_start = self.t
+        times = output_times(t_end, save_every, t_start)
         start = _time.perf_counter()
-        done, states, poses = [self.t], [self._solver.y], [self.pose]
-        reason, t_fail = "", math.nan
-        for t in times:
-            try:
-                self.advance(float(t))
-            except SolverFailure as failure:
-                reason, t_fail = failure.reason, failure.t
-                break
-            done.append(self.t)
-            states.append(self._solver.y)
-            poses.append(self.pose)
+        failure: SolverFailure | None = None
+        if isinstance(self._solver, BDFSolver) and self.model != "decoupled":
+            # one compiled call for all outputs (the pose is part of y for chemoEH)
+            states = np.empty((len(times) + 1, self._solver.y.size))
+            states[0] = self._solver.y
+            count, failure = self._solver.advance_many(times, states[1:])
+            done = np.concatenate([[t_start], times[:count]])
+            states, poses = states[:count + 1], np.zeros((count + 1, 3))
+        else:
+            done, states, poses = [self.t], [self._solver.y], [self.pose]
+            for t in times:
+                try:
+                    self.advance(float(t))
+                except SolverFailure as exc:
+                    failure = exc
+                    break
+                done.append(self.t)
+                states.append(self._solver.y)
+                poses.append(self.pose)
+        reason, t_fail = (failure.reason, failure.t) if failure else ("", math.nan)
         wall = _time.perf_counter() - start
         s = np.linspace(0.0, 1.0, self.options.points)
         fields = self._fields(np.array(states), np.array(poses))
         series = {k: fields.pop(k) for k in list(fields) if fields[k].ndim == 1}
         attrs = {"model": self.model, **self.params.as_dict(), "points": self.options.points,
                  "rtol": self.options.rtol, "atol_shape": self.options.atol_shape,
-                 "atol_motors": self.options.atol_motors, "t_end": t_end,
+                 "atol_motors": self.options.atol_motors,
+                 "integrator": self.options.integrator, "t_end": t_end,
                  "save_every": save_every, "status": "failed" if reason else "completed",
                  "failure_reason": reason, "failure_time": t_fail, "wall_time_s": wall,
                  **{f"solver_{k}": v for k, v in self.statistics().items()}}
@@ -309,6 +316,7 @@ def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
     return Simulation.restore(snap).run(t_end, save_every)
 
 
-def rd_solver(params: MotorParams, options: SolverOptions = SolverOptions()) -> DAESolver:
-    """A bare IDA solver for the RD model at the paper's start (for low-level use)."""
+def rd_solver(params: MotorParams,
+              options: SolverOptions = SolverOptions()) -> BDFSolver | DAESolver:
+    """A bare solver for the RD model at the paper's start (for low-level use)."""
     return Simulation("rd", params, options)._solver

@@ -40,10 +40,12 @@ def test_placing_a_chemoeh_state_is_a_rigid_motion():
     sim.advance(6.0)
     moved.advance(6.0)
     f, g = sim.fields(), moved.fields()
-    # to solver tolerance (the rotated system rounds differently)
-    np.testing.assert_allclose(g["gamma"], f["gamma"], atol=1e-4)
-    np.testing.assert_allclose(g["N"], f["N"], atol=1e-4)
+    # To solver accuracy: the rotated system rounds differently, and at t = 6 the global
+    # error of either integrator (rtol 1e-6) against an rtol-1e-9 run is ~2e-4 in γ.
+    tol = 5e-4
+    np.testing.assert_allclose(g["gamma"], f["gamma"], atol=tol)
+    np.testing.assert_allclose(g["N"], f["N"], atol=tol)
     d, d_moved = sim.pose[:2] - start[:2], moved.pose[:2] - start_moved[:2]
     c, s = np.cos(0.7), np.sin(0.7)
-    np.testing.assert_allclose(d_moved, [c * d[0] - s * d[1], s * d[0] + c * d[1]], atol=1e-4)
-    assert moved.pose[2] - start_moved[2] == pytest.approx(sim.pose[2] - start[2], abs=1e-4)
+    np.testing.assert_allclose(d_moved, [c * d[0] - s * d[1], s * d[0] + c * d[1]], atol=tol)
+    assert moved.pose[2] - start_moved[2] == pytest.approx(sim.pose[2] - start[2], abs=tol)

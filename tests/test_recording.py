@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import flagella_gym  # noqa: F401
-from flagella_gym.numerics.ida import SolverFailure
+from flagella_gym.numerics.solver import SolverFailure
 from flagella_gym.recording import RecordEpisode, record_result
 from flagella_gym.recording.reading import read_columns, read_scalars, read_tensor
 

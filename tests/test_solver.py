@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flagella_gym.numerics.ida import SolverFailure
+from flagella_gym.numerics.solver import SolverFailure
 from flagella_gym.parameters import preset
 from flagella_gym.physics import rd
 from flagella_gym.simulation import SolverOptions, rd_solver, simulate_rd

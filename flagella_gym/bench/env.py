@@ -1,8 +1,15 @@
-"""``flagella-gym bench env``: environment throughput and its overhead over the raw solver.
+"""``flagella-gym bench env``: environment throughput, its overhead over the raw solver, and
+the batched vector env against ``SyncVectorEnv``.
 
-For each model: a Chemotaxis-v0 episode of ``steps`` random actions (seeded), timed; then the
-same control sequence replayed on a bare :class:`Simulation` (set_params + advance per step,
-no observations, rewards or info), timed in the same process.  ``env_over_raw`` is the ratio.
+1. For each model: a Chemotaxis-v0 episode of ``steps`` random actions (seeded), timed; then
+   the same control sequence replayed on a bare :class:`Simulation` (set_params + advance per
+   step, no observations, rewards or info), timed in the same process.  ``env_over_raw`` is
+   the ratio.
+2. ``num_envs`` swimmers (decoupled model, seeded, the same random actions): the batched
+   vector env (``gym.make_vec``, its vector entry point) against ``SyncVectorEnv`` over the
+   same envs, and against ``SyncVectorEnv`` on the IDA integrator (the pre-compiled
+   baseline).  ``batched_speedup`` = sync time / batched time for the same swimmer-steps,
+   i.e. the per-swimmer throughput ratio; the observations are checked to be identical.
 """
 
 from __future__ import annotations
@@ -14,11 +21,13 @@ import numpy as np
 
 from ..simulation import Simulation
 
+ENV_ID = "flagella_gym/Chemotaxis-v0"
+
 __all__ = ["run_env_bench"]
 
 
 def _env_run(model: str, steps: int, seed: int) -> tuple[float, list[np.ndarray], object]:
-    env = gym.make("flagella_gym/Chemotaxis-v0", model=model).unwrapped
+    env = gym.make(ENV_ID, model=model).unwrapped
     env.reset(seed=seed)
     start_snapshot = env._sim.snapshot()
     rng = np.random.default_rng(seed)
@@ -43,9 +52,43 @@ def _raw_run(env, snapshot, actions) -> float:
     return time.perf_counter() - start
 
 
-def run_env_bench(steps: int = 100, seed: int = 0, log=print) -> dict:
-    """Time env and raw solver for both models; returns the JSON-ready report."""
-    report: dict = {"steps_per_s": {}, "env_over_raw": {}, "batched_speedup": None}
+def _vector_run(mode: str, num_envs: int, steps: int, seed: int,
+                **kwargs) -> tuple[float, np.ndarray]:
+    """Seconds for ``steps`` vector steps after one warm-up step, and the observations."""
+    env = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode=mode, model="decoupled",
+                       **kwargs)
+    rng = np.random.default_rng(seed)
+    actions = [rng.uniform(-1, 1, size=env.action_space.shape) for _ in range(steps + 1)]
+    obs = [env.reset(seed=seed)[0]]
+    obs.append(env.step(actions[0])[0])    # compiles, fills the limit-cycle cache
+    start = time.perf_counter()
+    for a in actions[1:]:
+        obs.append(env.step(a)[0])
+    elapsed = time.perf_counter() - start
+    env.close()
+    return elapsed, np.array(obs)
+
+
+def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print) -> dict:
+    """Batched vector env against SyncVectorEnv (BDF and IDA) on the same swimmer-steps."""
+    t_batched, obs_batched = _vector_run("vector_entry_point", num_envs, steps, seed)
+    t_sync, obs_sync = _vector_run("sync", num_envs, steps, seed)
+    t_ida, _ = _vector_run("sync", num_envs, steps, seed, integrator="ida")
+    out = {"num_envs": num_envs, "steps": steps, "batched_s": t_batched, "sync_s": t_sync,
+           "sync_ida_s": t_ida, "batched_speedup": t_sync / t_batched,
+           "batched_over_sync_ida": t_ida / t_batched,
+           "identical_observations": bool(np.array_equal(obs_batched, obs_sync))}
+    log(f"batched vs sync at {num_envs} decoupled swimmers, {steps} steps: batched "
+        f"{t_batched:.2f} s, sync {t_sync:.2f} s (speedup {out['batched_speedup']:.2f}x), "
+        f"sync on IDA {t_ida:.2f} s ({out['batched_over_sync_ida']:.2f}x); observations "
+        f"identical: {out['identical_observations']}")
+    return out
+
+
+def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_steps: int = 20,
+                  log=print) -> dict:
+    """Time env and raw solver for both models, then batched vs sync; returns the report."""
+    report: dict = {"steps_per_s": {}, "env_over_raw": {}}
     for model in ("decoupled", "chemoeh"):
         _env_run(model, 2, seed)  # compile, build the limit-cycle cache
         env_s, actions, (env, snap) = _env_run(model, steps, seed)
@@ -55,5 +98,6 @@ def run_env_bench(steps: int = 100, seed: int = 0, log=print) -> dict:
         log(f"{model:>9}: {steps / env_s:.1f} env steps/s "
             f"({env.control_interval:g} tau each), env / raw solver = {env_s / raw_s:.3f}")
     report["env_over_raw_max"] = max(report["env_over_raw"].values())
-    log("batched vector env: not implemented yet (batched_speedup = null)")
+    report["vector"] = batched_vs_sync(num_envs, vector_steps, seed, log)
+    report["batched_speedup"] = report["vector"]["batched_speedup"]
     return report

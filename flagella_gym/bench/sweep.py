@@ -2,7 +2,8 @@
 
 A random sample of the paper's grid (RD, 100 τ, 101 points, modes stored) is run into a fresh
 store with a 1-worker and then, into another fresh store, with a 2-worker embedded cluster.  Reports runs/s, the 2-worker speedup and the
-projected wall time of all 5460 runs at the 2-worker rate.  Cluster start-up is included.
+projected wall time of all 5460 runs at the 2-worker rate.  Cluster start-up is included;
+compilation is not (done once here first; workers load numba's on-disk cache).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..parameters import preset
+from ..simulation import simulate_rd
 from ..sweep_grid import paper_grid
 from ..sweeps.dask_driver import run_runs
 from ..sweeps.spec import Run
@@ -34,6 +37,7 @@ def _timed(points: list[dict], workers: int) -> tuple[float, dict]:
 def run_sweep_bench(sample: int = 8, seed: int = 0,
                     log: Callable[[str], None] = print) -> dict:
     """Time the same ``sample`` grid runs on 1 and on 2 workers."""
+    simulate_rd(preset("bull-sperm"), 0.1)   # compile into the shared on-disk cache
     grid = paper_grid()
     rng = np.random.default_rng(seed)
     points = [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]

@@ -28,7 +28,7 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
-from ..numerics.ida import SolverFailure
+from ..numerics.solver import SolverFailure
 from ..parameters import SwimmerParams, check_range, preset
 from ..simulation import Simulation, SolverOptions
 from .limit_cycle import limit_cycle, place
@@ -58,6 +58,7 @@ class SwimmerEnv(gym.Env):
         activity_span, viscosity_span: factors of the log-scaled ranges (> 1).
         max_curvature: |C| at action ±1 (> 0).
         points: arclength nodes of the solver (51 by default: beat R² > 0.999 against 201).
+        integrator: "bdf" (compiled, default) or "ida" (SUNDIALS IDA); see SolverOptions.
         render_mode: None or "rgb_array".
     """
 
@@ -68,7 +69,7 @@ class SwimmerEnv(gym.Env):
                  observe_params: bool = True, max_time: float = 100.0,
                  params: SwimmerParams | None = None, activity_span: float = 1.5,
                  viscosity_span: float = 2.0, max_curvature: float = 0.5, points: int = 51,
-                 render_mode: str | None = None):
+                 integrator: str = "bdf", render_mode: str | None = None):
         if model not in ("chemoeh", "decoupled"):
             raise ValueError(f"model must be 'chemoeh' or 'decoupled', got {model!r}")
         actions = tuple(actions)
@@ -93,7 +94,7 @@ class SwimmerEnv(gym.Env):
         self.base_params = params or default_params()
         self.activity_span, self.viscosity_span = activity_span, viscosity_span
         self.max_curvature = max_curvature
-        self.options = SolverOptions(points=points)
+        self.options = SolverOptions(points=points, integrator=integrator)
         self.render_mode = render_mode
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(actions),), np.float32)
         size = sensors * (3 if observe_motors else 1) + (len(actions) if observe_params else 0)
@@ -183,22 +184,46 @@ class SwimmerEnv(gym.Env):
         return self._last_obs.copy(), self._info(self.head_state(), solver_failed=False)
 
     def step(self, action):
+        failure = self._begin_step(action)
+        if not failure:
+            failure = self._advance_simulation()
+        return self._end_step(failure)
+
+    # A step in three phases, so that a batched vector env can advance many swimmers'
+    # simulations together between the first and the last (see .batched).
+    def _begin_step(self, action) -> str:
+        """Validate, clip and apply ``action``; returns a failure reason ('' if none)."""
         action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action!r}")
         action = np.clip(action, -1.0, 1.0)
-        before = self.head_state()
-        failed, reason = False, ""
+        self._before = self.head_state()
         try:
             if not np.array_equal(action, self._action):
                 self._sim.set_params(self.physical_params(action))
             self._action = action
-            self._sim.advance(self._sim.t + self.control_interval)
         except (SolverFailure, RuntimeError) as exc:  # includes inconsistent restarts
-            failed, reason = True, str(exc)
-        if failed:
+            return str(exc)
+        return ""
+
+    def _target_time(self) -> float:
+        """Simulated time at the end of this step, τ."""
+        return self._sim.t + self.control_interval
+
+    def _advance_simulation(self) -> str:
+        """Hold the action for one control interval; returns a failure reason ('' if none)."""
+        try:
+            self._sim.advance(self._target_time())
+        except (SolverFailure, RuntimeError) as exc:
+            return str(exc)
+        return ""
+
+    def _end_step(self, failure: str):
+        """Observation, reward, episode end and info after the simulation was advanced."""
+        before = self._before
+        if failure:
             info = self._info(before, solver_failed=True)
-            info["failure_reason"] = reason
+            info["failure_reason"] = failure
             return self._last_obs.copy(), 0.0, False, True, info
         after = self.head_state()
         self._path.append(after["head"])
@@ -226,7 +251,7 @@ class SwimmerEnv(gym.Env):
                 "solver": {k: v for k, v in self._sim.statistics().items()
                            if k != "wall_time_s"}}
 
-    # -- pickling: IDA objects do not pickle, the simulation travels as a snapshot -------
+    # -- pickling: the simulation travels as a snapshot (t, y, y', pose) ----------------
     def __getstate__(self):
         state = self.__dict__.copy()
         if self._sim is not None:

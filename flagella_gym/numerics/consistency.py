@@ -2,31 +2,85 @@
 algebraic unknowns and all time derivatives so that F(t, y, y') = 0.
 
 Needed whenever a state is set from outside the integrator (a start from rest, a changed
-parameter between chunks, a restored snapshot that lost y').  scikits-odes only offers IDA's
-own calculation inside ``init_step``, which may not be called twice, so it is done here: Newton
-on z = (y'_differential, y_algebraic) with a banded difference-quotient Jacobian of the same
-band as IDA's (``lband + uband + 1`` residual calls per Jacobian) and a banded LU solve.
+parameter between chunks -- every env step whose action changed --, a restored snapshot that
+lost y').  scikits-odes only offers IDA's own calculation inside ``init_step``, which may not be
+called twice, so it is done here: Newton on z = (y'_differential, y_algebraic) with a banded
+difference-quotient Jacobian (``lband + uband + 1`` residual calls) and the compiled banded
+LU, all in one compiled call.
 """
 
 from __future__ import annotations
 
-from typing import Callable
-
+import numba
 import numpy as np
-from scipy.linalg import solve_banded
+
+from ..physics.residuals import model_number, model_residual
+from .banded import band_factor, band_solve
+from .solver import ResidualFn
 
 __all__ = ["consistent_state", "InconsistentState"]
-
-ResidualFn = Callable[[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
 
 class InconsistentState(RuntimeError):
     """Newton did not find a consistent state (the given differential state is unphysical)."""
 
 
-def _split(z: np.ndarray, y: np.ndarray, yp: np.ndarray, algebraic: np.ndarray) -> None:
-    yp[~algebraic] = z[~algebraic]
-    y[algebraic] = z[algebraic]
+@numba.njit(cache=True)
+def _evaluate(model, p, t, z, y, yp, algebraic, r):
+    for i in range(z.size):
+        if algebraic[i]:
+            y[i] = z[i]
+        else:
+            yp[i] = z[i]
+    model_residual(model, t, y, yp, r, p)
+
+
+@numba.njit(cache=True)
+def _max_abs(r):
+    out = 0.0
+    for v in r:
+        out = max(out, abs(v))
+    return out
+
+
+@numba.njit(cache=True)
+def _newton(model, p, t, y, yp, algebraic, lband, uband, tol, max_iter):
+    """Newton on z in place of (y, yp); returns (converged, max |F|)."""
+    n = y.size
+    width = lband + uband + 1
+    z = np.where(algebraic, y, yp)
+    r = np.empty(n)
+    rw = np.empty(n)
+    dz = np.empty(n)
+    lu = np.zeros((n, 2 * lband + uband + 1))
+    piv = np.zeros(n, dtype=np.int64)
+    _evaluate(model, p, t, z, y, yp, algebraic, r)
+    scale = 1.0 + _max_abs(r)
+    for _ in range(max_iter):
+        if _max_abs(r) < tol * scale:
+            return True, _max_abs(r)
+        # Increment per column: relative to z, and large enough that rounding in huge residual
+        # rows (a detachment rate e^{100} far from equilibrium) cannot hide it.
+        for j in range(n):
+            big = 0.0
+            for i in range(max(0, j - uband), min(n, j + lband + 1)):
+                big = max(big, abs(r[i]))
+            dz[j] = max(1e-7 * max(1.0, abs(z[j])), 1e-8 * big)
+        for g in range(width):
+            for j in range(g, n, width):
+                z[j] += dz[j]
+            _evaluate(model, p, t, z, y, yp, algebraic, rw)
+            for j in range(g, n, width):
+                z[j] -= dz[j]
+                for i in range(max(0, j - uband), min(n, j + lband + 1)):
+                    lu[j, lband + uband + i - j] = (rw[i] - r[i]) / dz[j]
+        if band_factor(lu, lband, uband, piv) != 0:
+            return False, _max_abs(r)
+        band_solve(lu, lband, uband, piv, r)
+        for j in range(n):
+            z[j] -= r[j]
+        _evaluate(model, p, t, z, y, yp, algebraic, r)
+    return _max_abs(r) < tol * scale, _max_abs(r)
 
 
 def consistent_state(residual: ResidualFn, params: np.ndarray, t: float, y: np.ndarray,
@@ -35,51 +89,22 @@ def consistent_state(residual: ResidualFn, params: np.ndarray, t: float, y: np.n
     """Return consistent copies ``(y, yp)``; the differential entries of ``y`` are kept.
 
     Args:
-        residual: ``residual(t, y, yp, r, p)`` as used by IDA.
+        residual: one of the package's residuals (``rd.residual``, ``chemoeh.residual``).
         params: parameter vector ``p``.
         t: time.
         y, yp: state and derivative guesses, shape (n,).
         algebraic: boolean mask (n,) of algebraic unknowns.
         lband, uband: half-bandwidths of the Jacobian.
         tol: stop when max |F| < tol·(1 + max |F(initial)|).
+
+    Raises:
+        InconsistentState: Newton did not converge in ``max_iter`` iterations.
     """
     y, yp = np.array(y, dtype=float), np.array(yp, dtype=float)
-    n = y.shape[0]
-    z = np.where(algebraic, y, yp)
-    f = np.empty(n)
-    f_pert = np.empty(n)
-    width = lband + uband + 1
-    rows = np.arange(n)
-
-    def evaluate(zv: np.ndarray, out: np.ndarray) -> None:
-        _split(zv, y, yp, algebraic)
-        residual(t, y, yp, out, params)
-
-    evaluate(z, f)
-    scale = 1.0 + np.abs(f).max()
-    for _ in range(max_iter):
-        if np.abs(f).max() < tol * scale:
-            _split(z, y, yp, algebraic)
-            return y, yp
-        ab = np.zeros((width, n))
-        # Increment per column: relative to z, and large enough that rounding in huge
-        # residual rows (e.g. a detachment rate e^{100} far from equilibrium) cannot hide it.
-        f_band = np.abs(f)
-        for shift in range(1, max(lband, uband) + 1):
-            f_band[:-shift] = np.maximum(f_band[:-shift], np.abs(f[shift:]))
-            f_band[shift:] = np.maximum(f_band[shift:], np.abs(f[:-shift]))
-        for group in range(width):
-            cols = np.arange(group, n, width)
-            dz = np.maximum(1e-7 * np.maximum(1.0, np.abs(z[cols])), 1e-8 * f_band[cols])
-            zp = z.copy()
-            zp[cols] += dz
-            evaluate(zp, f_pert)
-            delta = f_pert - f
-            # Row i belongs to the perturbed column j in its band: |i - j| within the band.
-            for j, d in zip(cols, dz):
-                lo, hi = max(0, j - uband), min(n, j + lband + 1)
-                ab[uband + rows[lo:hi] - j, j] = delta[lo:hi] / d
-        z = z - solve_banded((lband, uband), ab, f)
-        evaluate(z, f)
-    raise InconsistentState(f"no consistent state after {max_iter} Newton iterations "
-                            f"(max |F| = {np.abs(f).max():.3g})")
+    ok, worst = _newton(model_number(residual), np.asarray(params, dtype=float), float(t), y,
+                        yp, np.asarray(algebraic, dtype=np.bool_), int(lband), int(uband),
+                        float(tol), int(max_iter))
+    if not ok:
+        raise InconsistentState(f"no consistent state after {max_iter} Newton iterations "
+                                f"(max |F| = {worst:.3g})")
+    return y, yp

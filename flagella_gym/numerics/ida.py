@@ -19,50 +19,17 @@ scikits-odes 3.0 a user Jacobian is only used by the dense solver.)  Failures ra
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from scikits.odes.sundials.ida import IDA
 
 from .ida_stats import ida_counters
+from .solver import OutputState, ResidualFn, SolverFailure, SolverStats
 
 __all__ = ["DAESolver", "SolverFailure", "SolverStats"]
 
-ResidualFn = Callable[[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
-
-class SolverFailure(RuntimeError):
-    """IDA could not continue; ``t`` is the last time reached, ``reason`` IDA's message."""
-
-    def __init__(self, reason: str, t: float):
-        super().__init__(f"solver failed at t = {t:.6g}: {reason}")
-        self.reason = reason
-        self.t = t
-
-
-@dataclass
-class SolverStats:
-    """Counters of one :class:`DAESolver` (cumulative over all chunks)."""
-
-    residual_calls: int = 0
-    outputs: int = 0
-    restarts: int = 0
-    wall_time_s: float = 0.0
-    extra: dict = field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        return {"residual_calls": self.residual_calls, "outputs": self.outputs,
-                "restarts": self.restarts, "wall_time_s": round(self.wall_time_s, 6),
-                **self.extra}
-
-    def add_counters(self, counters: dict[str, int]) -> None:
-        """Accumulate IDA's counters (which ``reinit_IC`` resets) into ``extra``."""
-        for key, value in counters.items():
-            self.extra[key] = self.extra.get(key, 0) + value
-
-
-class DAESolver:
+class DAESolver(OutputState):
     """IDA with a banded Jacobian, advanced in chunks.
 
     Args:
@@ -77,12 +44,15 @@ class DAESolver:
         nonnegative: optional boolean mask (n,) of unknowns IDA must keep ≥ 0 (it shortens
             a step that would make one negative).
         max_steps: internal steps allowed per :meth:`advance` output.
+        first_step: size of the first step after every (re)start, τ; 0 lets IDA choose it
+            from the distance to the first output (which then shapes the trajectory).
     """
 
     def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
-                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000):
+                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
+                 first_step: float = 0.0):
         self.params = params
         self.stats = SolverStats()
         self._residual = residual
@@ -97,14 +67,16 @@ class DAESolver:
 
         self._nonnegative = nonnegative
         y0 = self._clip(np.array(y0, dtype=float))
-        constraints = {}
+        options: dict = {}
         if nonnegative is not None:
             # Full-length constraints_type (scikits-odes 3.0 mishandles constraints_idx).
-            constraints["constraints_type"] = np.where(nonnegative, 1.0, 0.0)
+            options["constraints_type"] = np.where(nonnegative, 1.0, 0.0)
+        if first_step > 0.0:
+            options["first_step_size"] = float(first_step)
         self._ida = IDA(resfn, linsolver="band", lband=int(lband), uband=int(uband),
                         rtol=float(rtol), atol=atol, max_steps=int(max_steps),
                         algebraic_vars_idx=np.flatnonzero(algebraic),
-                        exclude_algvar_from_error=True, old_api=False, **constraints)
+                        exclude_algvar_from_error=True, old_api=False, **options)
         # init_step once; later restarts use reinit_IC (see module docstring).
         sol = self._ida.init_step(float(t0), np.array(y0, dtype=float), np.array(yp0, dtype=float))
         if sol.flag < 0:
@@ -127,16 +99,6 @@ class DAESolver:
         if self._nonnegative is not None:
             y[self._nonnegative] = np.maximum(y[self._nonnegative], 0.0)
         return y
-
-    @property
-    def y(self) -> np.ndarray:
-        """Current state (a copy), shape (n,)."""
-        return self._y.copy()
-
-    @property
-    def yp(self) -> np.ndarray:
-        """Current time derivative (a copy), shape (n,)."""
-        return self._yp.copy()
 
     def advance(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Integrate to time ``t`` (> current time) and return views of ``(y, yp)`` there.

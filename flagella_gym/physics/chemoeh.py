@@ -1,4 +1,4 @@
-"""The chemo-elastohydrodynamic (chemoEH) free swimmer, discretised for IDA.
+"""The chemo-elastohydrodynamic (chemoEH) free swimmer, discretised as an index-1 DAE F(t, y, y') = 0.
 
 Lab frame; head + flagellum + motors + resistive-force theory (MODEL.md, "chemoEH model"):
 
@@ -35,7 +35,7 @@ from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates
 
-__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
+__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "YP_BANDWIDTHS",
            "pack_params", "residual", "algebraic_mask", "motor_mask", "offset", "unpack",
            "initial_guess"]
 
@@ -47,6 +47,8 @@ HEAD = 2  # x0, y0 precede node 0
 W, NP, FN, G, FT, NM, I = range(NV)
 LOWER_BANDWIDTH = 9
 UPPER_BANDWIDTH = 12
+#: Half-bandwidths of ∂F/∂y' alone: y' enters only within a node and the head block.
+YP_BANDWIDTHS = (8, 3)
 #: Index in y of the head angle θ0 (node 0's γ slot); x0, y0 are y[0], y[1].
 THETA0 = HEAD + G
 
@@ -76,7 +78,7 @@ def _gamma(y: np.ndarray, i: int) -> float:
 
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
-    """IDA residual of the discretised chemoEH model, written into ``r`` (shape (7m + 2,))."""
+    """Residual of the discretised chemoEH model, written into ``r`` (shape (7m + 2,))."""
     mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
     lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
     sp4, sp_t, sp_n, sp_w, eps = p[P_SP4], p[P_SPT], p[P_SPN], p[P_SPW], p[P_EPS]
@@ -151,7 +153,7 @@ def algebraic_mask(points: int) -> np.ndarray:
 
 
 def motor_mask(points: int) -> np.ndarray:
-    """Boolean mask of the bound fractions n± (kept non-negative by IDA)."""
+    """Boolean mask of the bound fractions n± (kept non-negative by the solver)."""
     mask = np.zeros(HEAD + NV * points, dtype=bool)
     body = mask[HEAD:].reshape(points, NV)
     body[:, [NP, NM]] = True

@@ -19,9 +19,11 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from ..parameters import SwimmerParams
+from . import rd
 from .hydro import head_drag
 
-__all__ = ["rigid_body_velocity", "rigid_body_velocity_one"]
+__all__ = ["rigid_body_velocity", "rigid_body_velocity_one", "body_vector", "body_velocity",
+           "pose_step"]
 
 
 def _cross_z(a: np.ndarray) -> np.ndarray:
@@ -72,14 +74,50 @@ def rigid_body_velocity(gamma: np.ndarray, gamma_t: np.ndarray, theta0: np.ndarr
     return sol[..., 0:2], sol[..., 2]
 
 
+def body_vector(params: SwimmerParams) -> np.ndarray:
+    """What the compiled balance needs of the swimmer: (Sp⁴, head drag coefficients
+    tangential, normal, rotational, head semi-major axis ε); shape (5,)."""
+    head = head_drag(params)
+    return np.array([params.sp**4, head.tangential, head.normal, head.rotational,
+                     params.head_major])
+
+
 def rigid_body_velocity_one(gamma: np.ndarray, gamma_t: np.ndarray, theta0: float,
                             params: SwimmerParams) -> np.ndarray:
     """(U_x, U_y, Ω) for one shape γ, γ_t (m,): the same balance as
-    :func:`rigid_body_velocity`, compiled (the decoupled driver calls it every 0.01 τ)."""
-    head = head_drag(params)
+    :func:`rigid_body_velocity`, compiled."""
+    b = body_vector(params)
     return _one(np.ascontiguousarray(gamma, float), np.ascontiguousarray(gamma_t, float),
-                float(theta0), params.sp**4, head.tangential, head.normal, head.rotational,
-                params.head_major)
+                float(theta0), b[0], b[1], b[2], b[3], b[4])
+
+
+@numba.njit(cache=True)
+def body_velocity(y: np.ndarray, p: np.ndarray, body: np.ndarray) -> np.ndarray:
+    """Head-frame (U_x, U_y, Ω) of the decoupled swimmer in RD state y (3m,) with RD
+    parameter vector p and :func:`body_vector` ``body``.
+
+    γ_t comes from the moment balance for y (exact for the model), not from an integrator's
+    y′, which at an output time is the derivative of an interpolant and noticeably noisier.
+    """
+    m = y.shape[0] // rd.NV
+    gamma = np.empty(m)
+    for i in range(m):
+        gamma[i] = y[rd.NV * i]
+    gamma_t = np.empty(m)
+    rd.shear_rate_into(y, p, gamma_t)
+    return _one(gamma, gamma_t, 0.0, body[0], body[1], body[2], body[3], body[4])
+
+
+@numba.njit(cache=True)
+def pose_step(pose: np.ndarray, before: np.ndarray, after: np.ndarray, dt: float) -> None:
+    """Trapezoid rule for the lab pose (x0, y0, θ0) (3,) over dt τ, given head-frame
+    velocities (U_x, U_y, Ω) at the start and the end of the interval; updates ``pose``."""
+    th0 = pose[2]
+    th1 = th0 + 0.5 * dt * (before[2] + after[2])
+    c0, s0, c1, s1 = np.cos(th0), np.sin(th0), np.cos(th1), np.sin(th1)
+    pose[0] += 0.5 * dt * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))
+    pose[1] += 0.5 * dt * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
+    pose[2] = th1
 
 
 @numba.njit(cache=True)

@@ -16,7 +16,7 @@ import numpy as np
 __all__ = ["equilibrium_bound_fraction", "motor_rates", "EXPONENT_CAP"]
 
 #: Largest exponent evaluated in the detachment rate.  Newton iterates far from the solution
-#: can carry absurd shear rates; capping keeps the residual finite so IDA just cuts its step.
+#: can carry absurd shear rates; capping keeps the residual finite so the solver just cuts its step.
 EXPONENT_CAP = 300.0
 
 

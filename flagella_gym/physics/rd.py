@@ -1,4 +1,4 @@
-"""The reaction-diffusion (RD) beat model in the head frame, discretised for IDA.
+"""The reaction-diffusion (RD) beat model in the head frame, discretised as an index-1 DAE F(t, y, y') = 0.
 
     μa ζ n̄ γ_t = γ_ss − μ (γ − C s) + μa ñ − λ γ_t ,   0 < s ≤ 1
     n±_t      = η (1 − n±) − (1 − η) n± exp[f* (1 ± ζ γ_t)]
@@ -16,8 +16,8 @@ state, V(y) = (γ_ss − μ(γ − Cs) + μa ñ)/(μa ζ n̄ + λ), so y′ ente
 1.2-1.5x slower, with 101 more unknowns.)
 
 Unknowns are interleaved per node, ``y[3i:3i+3] = (γ_i, n+_i, n−_i)``, giving a banded
-Jacobian with half-bandwidths (3, 3) -- 7 residual calls per difference-quotient Jacobian.
-All unknowns are differential.
+Jacobian: ∂F/∂y has half-bandwidths (5, 3) (node i's motor rows see γ_{i±1} through V),
+∂F/∂y' is diagonal.  All unknowns are differential.
 """
 
 from __future__ import annotations
@@ -28,15 +28,17 @@ import numpy as np
 from ..parameters import MotorParams
 from .motors import equilibrium_bound_fraction, motor_rates, motor_rates_array
 
-__all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params", "residual",
-           "shear_rate", "pack_state", "initial_state", "algebraic_mask", "motor_mask",
-           "unpack"]
+__all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "YP_BANDWIDTHS", "pack_params",
+           "residual", "node_drive_drag", "shear_rate", "shear_rate_into", "pack_state",
+           "initial_state", "algebraic_mask", "motor_mask", "unpack"]
 
 #: Per-node unknowns, in storage order.
 FIELDS = ("gamma", "n_plus", "n_minus")
 NV = len(FIELDS)
-LOWER_BANDWIDTH = 3
+LOWER_BANDWIDTH = 5
 UPPER_BANDWIDTH = 3
+#: Half-bandwidths of ∂F/∂y' alone (the compiled BDF differentiates the two halves apart).
+YP_BANDWIDTHS = (0, 0)
 
 # Indices into the parameter vector read by the compiled residual.
 P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H = range(9)
@@ -58,28 +60,46 @@ def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float
     return (g_next - 2.0 * g + g_prev) / (h * h)
 
 
+@numba.njit(cache=True, inline="always")
+def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float, float]:
+    """Moment balance at node i ≥ 1: (drive, drag) with drag·γ_t = drive."""
+    mu, mu_a, zeta, lam, curv, h = p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_C], p[P_H]
+    k = NV * i
+    g, npl, nmi = y[k], y[k + 1], y[k + 2]
+    g_next = y[k + NV] if i < m - 1 else 0.0
+    gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
+    drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
+    drag = mu_a * zeta * (npl + nmi) + lam
+    return drive, drag
+
+
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
-    """IDA residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (3m,))."""
-    mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
-    lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
+    """Residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (3m,))."""
+    eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
     m = y.shape[0] // NV
     for i in range(m):
         k = NV * i
-        g, npl, nmi = y[k], y[k + 1], y[k + 2]
         if i == 0:
-            rate = -g
+            rate = -y[k]
             r[k] = yp[k] - rate
         else:
-            g_next = y[k + NV] if i < m - 1 else 0.0
-            gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
-            drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
-            drag = mu_a * zeta * (npl + nmi) + lam
+            drive, drag = node_drive_drag(y, i, m, p)
             rate = drive / drag
             r[k] = drag * yp[k] - drive
-        dp, dm = motor_rates(npl, nmi, rate, eta, f_star, zeta, feedback)
+        dp, dm = motor_rates(y[k + 1], y[k + 2], rate, eta, f_star, zeta, feedback)
         r[k + 1] = yp[k + 1] - dp
         r[k + 2] = yp[k + 2] - dm
+
+
+@numba.njit(cache=True)
+def shear_rate_into(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """γ_t (m,) from the moment balance for one state y (3m,), compiled (cf. shear_rate)."""
+    m = y.shape[0] // NV
+    out[0] = -y[0]
+    for i in range(1, m):
+        drive, drag = node_drive_drag(y, i, m, p)
+        out[i] = drive / drag
 
 
 def algebraic_mask(points: int) -> np.ndarray:
@@ -88,7 +108,7 @@ def algebraic_mask(points: int) -> np.ndarray:
 
 
 def motor_mask(points: int) -> np.ndarray:
-    """Boolean mask (3m,) of the bound fractions n± (kept non-negative by IDA)."""
+    """Boolean mask (3m,) of the bound fractions n± (kept non-negative by the solver)."""
     mask = np.zeros((points, NV), dtype=bool)
     mask[:, 1:] = True
     return mask.ravel()
@@ -111,7 +131,7 @@ def shear_rate(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
 
 def pack_state(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
                params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
-    """Consistent (y, y') for IDA from the fields, each of shape (m,)."""
+    """Consistent (y, y') from the fields, each of shape (m,)."""
     rate = shear_rate(gamma, n_plus, n_minus, params)
     dp, dm = motor_rates_array(n_plus, n_minus, rate, params.eta, params.f_star, params.zeta,
                                params.feedback)

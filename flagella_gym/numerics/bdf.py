@@ -1,0 +1,236 @@
+"""A compiled BDF integrator for banded index-1 DAEs, advanced in chunks (drop-in for IDA).
+
+:class:`BDFSolver` has the interface of :class:`~flagella_gym.numerics.ida.DAESolver`
+(``advance``, ``restart``, ``y``, ``yp``, ``t``, ``statistics``) but integrates with the numba
+kernel of :mod:`.bdf_kernel`, so a whole chunk -- thousands of steps -- runs without a call
+back into Python.  Same residuals, same bands, same tolerances as IDA.
+
+Outputs are interpolated from the step polynomial, so the internal steps do not depend on the
+output times: one long run and the same run advanced in chunks are identical, bit for bit.
+
+Where the step size collapses to the time resolution -- a motor team detaching at rates of
+~1e14/τ as a detachment front reaches the tip -- the solver hands a short window
+(``fallback_span`` τ from its last accepted step) to SUNDIALS IDA, which resolves such events,
+and resumes after it.  So the compiled path is as robust as IDA;
+``statistics()["ida_fallbacks"]`` counts the hand-overs (at the bull-sperm set about one per
+2.5 τ for the RD model, one per 0.3 τ for chemoEH).
+
+The integrator's state is plain numpy arrays (``arrays``), so many solvers can be stacked and
+advanced in one compiled call (:mod:`flagella_gym.simulation_batch`).
+"""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from ..physics.residuals import model_number
+from . import bdf_kernel as kernel
+from .ida import DAESolver
+from .solver import OutputState, ResidualFn, SolverFailure, SolverStats
+
+__all__ = ["BDFSolver"]
+
+#: IDA's first step in a hand-over window, τ.  Fixed, so that the window's trajectory does not
+#: depend on the output times (IDA would pick 1e-3 of the distance to its first output), and
+#: small, because the window opens where the step size collapsed (IDA then grows it 2x a step).
+FALLBACK_FIRST_STEP = 1e-12
+
+
+class BDFSolver(OutputState):
+    """Variable-order (1–5) BDF with banded Newton matrices, compiled.
+
+    Args: as :class:`~flagella_gym.numerics.ida.DAESolver` -- ``residual(t, y, yp, r, p)``
+    one of the package's model residuals (see :mod:`flagella_gym.physics.residuals`), parameter
+    vector ``params``, consistent start (t0, y0 (n,), yp0 (n,)),
+    half-bandwidths, algebraic mask (n,), rtol, atol (scalar or (n,)), the mask (n,) of
+    unknowns kept ≥ 0, and the steps allowed per :meth:`advance`; optionally ``yp_band``,
+    the half-bandwidths of ∂F/∂y' alone when narrower than (lband, uband) (fewer residual
+    calls per Jacobian).
+    """
+
+    #: Simulated time (τ) integrated by IDA after a step-size collapse before BDF resumes.
+    fallback_span = 0.001
+
+    def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
+                 yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
+                 rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
+                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
+                 yp_band: tuple[int, int] | None = None):
+        n = y0.shape[0]
+        self.residual = residual
+        self._model = model_number(residual)
+        self.params = params
+        self.lband, self.uband = int(lband), int(uband)
+        self.yp_band = (self.lband, self.uband) if yp_band is None else tuple(map(int, yp_band))
+        self.algebraic = np.asarray(algebraic, dtype=bool)
+        self.nonnegative = (np.zeros(n, dtype=bool) if nonnegative is None
+                            else np.asarray(nonnegative, dtype=bool))
+        self.rtol = float(rtol)
+        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+        self.max_steps = int(max_steps)
+        self.arrays = kernel.new_state(n, self.lband, self.uband)
+        self.stats = SolverStats(extra={"ida_fallbacks": 0})
+        self._fallback: DAESolver | None = None
+        self._ida_until: float | None = None     # end of the current IDA window
+        #: Status of a kernel call made on this solver's arrays from outside (a batched
+        #: driver); the next :meth:`advance` handles it as its own first kernel call would.
+        self.pending_status = 0
+        self._y = np.empty(n)
+        self._yp = np.empty(n)
+        self.restart(t0, y0, yp0)
+        self.stats.restarts = 0
+
+    # -- state ------------------------------------------------------------------------
+    def statistics(self) -> dict:
+        """Counters so far: outputs, restarts, wall time, steps, residual and Jacobian evals."""
+        cnt = self.arrays["cnt"]
+        stats = SolverStats(int(cnt[kernel.C_RES]), self.stats.outputs, self.stats.restarts,
+                            self.stats.wall_time_s, dict(self.stats.extra))
+        stats.add_counters({k: int(v) for k, v in zip(kernel.COUNTER_NAMES, cnt)})
+        return stats.as_dict()
+
+    # -- stepping ---------------------------------------------------------------------
+    def advance(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate to time ``t`` (> current time) and return views of ``(y, yp)`` there.
+
+        Raises:
+            SolverFailure: the integrator stopped before ``t``; the last output is kept.
+        """
+        if not t > self.t:
+            raise ValueError(f"t must exceed the current time {self.t}, got {t}")
+        start = _time.perf_counter()
+        try:
+            status = self._advance_to(float(t))
+        finally:
+            self.stats.wall_time_s += _time.perf_counter() - start
+        self.finish(status, t)
+        return self._y, self._yp
+
+    def advance_many(self, times: np.ndarray, Y: np.ndarray) -> tuple[int, SolverFailure | None]:
+        """Advance through the increasing ``times`` (k,), writing the state at each into the
+        rows of ``Y`` (k, n); the same trajectory as :meth:`advance` per time, in far fewer
+        Python calls.  Returns (rows written, the failure that stopped it or None)."""
+        k = 0
+        a = self.arrays
+        YP = np.empty_like(Y)
+        start = _time.perf_counter()
+        try:
+            while k < len(times):
+                if not (self.pending_status or self.in_ida_window):
+                    status, done = kernel.advance_outputs(
+                        self._model, self.params, times[k:], a["D"], a["fy"], a["fyp"],
+                        a["lu"], a["piv"], a["sc"], a["cnt"], self.atol, self.rtol,
+                        self.algebraic, self.nonnegative, self.lband, self.uband,
+                        *self.yp_band, self.max_steps, Y[k:], YP[k:])
+                    k += done
+                    self.stats.outputs += done
+                    if done:
+                        self._y[:], self._yp[:] = Y[k - 1], YP[k - 1]
+                        self.t = float(times[k - 1])
+                    if status == kernel.OK:
+                        break
+                    self.pending_status = status    # handled by advance() as its own
+                try:
+                    Y[k] = self.advance(float(times[k]))[0]
+                except SolverFailure as failure:
+                    return k, failure
+                k += 1
+        finally:
+            self.stats.wall_time_s += _time.perf_counter() - start
+        return k, None
+
+    @property
+    def in_ida_window(self) -> bool:
+        """True while IDA is integrating a hand-over window (see the module docstring)."""
+        return self._ida_until is not None
+
+    def _advance_to(self, t: float) -> int:
+        """Kernel calls and IDA windows up to ``t``; the output goes to _y_next/_yp_next."""
+        status, self.pending_status = self.pending_status, 0
+        while True:
+            if self._ida_until is not None:
+                if t <= self._ida_until:
+                    self._y_next[:], self._yp_next[:] = self._fallback.advance(t)
+                    np.maximum(self._y_next, 0.0, out=self._y_next, where=self.nonnegative)
+                    return kernel.OK
+                y, yp = self._fallback.advance(self._ida_until)
+                self._reset_history(self._ida_until, y, yp)
+            if not status:
+                status = self._run_kernel(t)
+            if status != kernel.STEP_TOO_SMALL:
+                return status
+            self._open_ida_window()
+            status = 0
+
+    def _run_kernel(self, t: float) -> int:
+        a = self.arrays
+        return kernel.advance(self._model, self.params, t, a["D"], a["fy"], a["fyp"], a["lu"],
+                              a["piv"], a["sc"], a["cnt"], self.atol, self.rtol,
+                              self.algebraic, self.nonnegative, self.lband, self.uband,
+                              *self.yp_band, self.max_steps, self._y_next, self._yp_next)
+
+    def _open_ida_window(self) -> None:
+        """Hand the next ``fallback_span`` τ, from the last accepted BDF step, to IDA.
+
+        The window is fixed by that step alone, not by the output times, so chunked and
+        one-piece runs stay identical; IDA's own outputs are interpolated too.
+        """
+        a = self.arrays
+        t_int = float(a["sc"][kernel.S_T])
+        y_int, yp_int = np.empty_like(self._y), np.empty_like(self._y)
+        kernel.interpolate(a["D"], a["sc"], t_int, y_int, yp_int)
+        if self._fallback is None:
+            self._fallback = DAESolver(self.residual, self.params, t_int, y_int, yp_int,
+                                       lband=self.lband, uband=self.uband,
+                                       algebraic=self.algebraic, rtol=self.rtol,
+                                       atol=self.atol, nonnegative=self.nonnegative,
+                                       max_steps=self.max_steps,
+                                       first_step=FALLBACK_FIRST_STEP)
+        else:
+            self._fallback.restart(t_int, y_int, yp_int)
+        self._ida_until = t_int + self.fallback_span
+        self.stats.extra["ida_fallbacks"] += 1
+
+    def finish(self, status: int, t: float) -> None:
+        """Take over the output of a kernel call to ``t``."""
+        if status != kernel.OK:
+            raise SolverFailure(kernel.STATUS_MESSAGES[status],
+                                float(self.arrays["sc"][kernel.S_T]))
+        self._y[:] = self._y_next
+        self._yp[:] = self._yp_next
+        self.t = float(t)
+        self.stats.outputs += 1
+
+    def restart(self, t: float, y: np.ndarray, yp: np.ndarray,
+                params: np.ndarray | None = None) -> None:
+        """Continue from the consistent state ``(t, y, yp)``, optionally with new ``params``.
+
+        The step history is discarded (order 1, a fresh Jacobian), exactly as after a
+        restore from a pickled state, so the two continue identically.
+        """
+        if params is not None:
+            self.params[:] = params
+        y = self._reset_history(t, y, yp)
+        self._y[:] = y
+        self._yp[:] = yp
+        self._y_next = np.empty_like(self._y)
+        self._yp_next = np.empty_like(self._y)
+        self.t = float(t)
+        self.stats.restarts += 1
+
+    def _reset_history(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
+        """Start a fresh step history at (t, y, y'); returns the (clipped) y used."""
+        a = self.arrays
+        y = np.array(y, dtype=float)
+        y[self.nonnegative] = np.maximum(y[self.nonnegative], 0.0)
+        for name in ("D", "fy", "fyp", "lu", "piv", "sc"):
+            a[name][...] = 0
+        a["D"][0] = y
+        a["D"][1] = yp
+        a["sc"][kernel.S_T] = t
+        a["sc"][kernel.S_START] = 1.0
+        self.pending_status = 0
+        self._ida_until = None
+        return y

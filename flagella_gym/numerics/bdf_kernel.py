@@ -1,0 +1,445 @@
+"""Compiled variable-order BDF steps for banded index-1 DAEs F(t, y, y') = 0 (the kernel).
+
+The algorithm is scipy's ``BDF`` (Shampine & Reichelt's quasi-constant step NDF/BDF of orders
+1–5, kept as a modified-divided-difference array ``D``), generalised from y' = f(y) to the
+implicit form IDA solves, and written for numba so that whole chunks run without returning to
+Python.  The corrector for a step to t + h with predictor y⁽⁰⁾ = Σ D[:k+1] solves
+
+    F(t + h, y⁽⁰⁾ + d, (d + ψ)/c) = 0,    c = h/α_k,  ψ = Σ_j γ_j D[j] / α_k
+
+by Newton with the banded matrix A = ∂F/∂y + (1/c) ∂F/∂y'.  The two Jacobian halves are
+kept separately (difference quotients with ``lband + uband + 1`` column groups each), so a
+new step size only refactors A instead of re-evaluating the Jacobian; the Jacobian itself is
+refreshed only when Newton fails to converge (as in scipy).  Algebraic unknowns are excluded
+from the error test, as IDA's ``suppressalg``.
+
+All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it,
+pickle it, or stack it for many swimmers.  Scalars are kept in ``sc`` (indices ``S_*``), counters
+in ``cnt`` (indices ``C_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..physics.residuals import model_residual
+from .banded import band_factor, band_solve
+
+__all__ = ["MAX_ORDER", "new_state", "advance", "advance_outputs", "interpolate", "S_T", "S_H", "S_ORDER", "COUNTER_NAMES",
+           "OK", "TOO_MANY_STEPS", "STEP_TOO_SMALL", "STATUS_MESSAGES"]
+
+MAX_ORDER = 5
+NEWTON_MAXITER = 4
+MIN_FACTOR = 0.2
+MAX_FACTOR = 2.0
+NEWTON_TOL = 0.33   # IDA's epsNewt, in units of the error tolerance
+RATE_MAX = 0.9
+LU_RATIO_MIN, LU_RATIO_MAX = 0.6, 1.67
+FIRST_STEP_MAX = 1e-3     # τ
+SRUR = math.sqrt(np.finfo(float).eps)
+
+_KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
+_GAMMA = np.concatenate((np.zeros(1), np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
+_ALPHA = (1.0 - _KAPPA) * _GAMMA
+_ERROR_CONST = _KAPPA * _GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
+
+# sc: internal time (the last accepted step), step size, order, steps at this size, c of the
+# current LU (0 = none), Jacobian valid (1/0), initial step still to choose (1/0), Newton's
+# remembered ρ/(1 − ρ), the c of the last Newton solve.
+S_T, S_H, S_ORDER, S_NEQ, S_LU_C, S_JAC, S_START, S_SS, S_C_LAST = range(9)
+N_SCALARS = 9
+COUNTER_NAMES = ("steps", "residual_evals", "jacobian_evals", "lu_factorizations",
+                 "error_test_fails", "newton_conv_fails")
+C_STEPS, C_RES, C_JAC, C_LU, C_ERR, C_NEWTON = range(len(COUNTER_NAMES))
+
+OK, TOO_MANY_STEPS, STEP_TOO_SMALL, NON_FINITE = 0, 1, 2, 3
+STATUS_MESSAGES = {TOO_MANY_STEPS: "too many steps before the output time",
+                   STEP_TOO_SMALL: "step size fell below the time resolution",
+                   NON_FINITE: "non-finite state"}
+
+
+def new_state(n: int, lband: int, uband: int) -> dict[str, np.ndarray]:
+    """Zeroed integrator arrays for n unknowns (see the module docstring)."""
+    width = lband + uband + 1
+    return {"D": np.zeros((MAX_ORDER + 3, n)), "fy": np.zeros((n, width)),
+            "fyp": np.zeros((n, width)), "lu": np.zeros((n, 2 * lband + uband + 1)),
+            "piv": np.zeros(n, dtype=np.int64), "sc": np.zeros(N_SCALARS),
+            "cnt": np.zeros(len(COUNTER_NAMES), dtype=np.int64)}
+
+
+@numba.njit(cache=True)
+def _rms(x: np.ndarray, scale: np.ndarray, mask: np.ndarray, count: int) -> float:
+    """sqrt(mean over the masked entries of (x/scale)²)."""
+    acc = 0.0
+    for i in range(x.size):
+        if mask[i]:
+            v = x[i] / scale[i]
+            acc += v * v
+    return math.sqrt(acc / max(count, 1))
+
+
+@numba.njit(cache=True)
+def _change_d(D: np.ndarray, order: int, factor: float) -> None:
+    """Rescale the differences in D for a step size multiplied by ``factor`` (scipy's
+    change_D: D[:k+1] ← (R U)ᵀ D[:k+1]), without temporaries beyond a (k+1)² matrix."""
+    k = order + 1
+    r = np.empty((MAX_ORDER + 1, MAX_ORDER + 1))
+    u = np.empty((MAX_ORDER + 1, MAX_ORDER + 1))
+    for j in range(k):
+        r[0, j] = 1.0
+        u[0, j] = 1.0
+    for i in range(1, k):
+        r[i, 0] = 0.0
+        u[i, 0] = 0.0
+        for j in range(1, k):
+            r[i, j] = r[i - 1, j] * (i - 1 - factor * j) / i
+            u[i, j] = u[i - 1, j] * (i - 1 - j) / i
+    ru = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for m in range(k):
+                acc += r[i, m] * u[m, j]
+            ru[i, j] = acc
+    n = D.shape[1]
+    col = np.empty(MAX_ORDER + 1)
+    for c in range(n):
+        for i in range(k):
+            acc = 0.0
+            for m in range(k):
+                acc += ru[m, i] * D[m, c]
+            col[i] = acc
+        for i in range(k):
+            D[i, c] = col[i]
+
+
+@numba.njit(cache=True)
+def _jacobian(model, p, t, y, yp, r0, h, scale, lband, uband, yp_lband, yp_uband, fy, fyp,
+              cnt):
+    """Difference-quotient band Jacobians ∂F/∂y (into fy) and ∂F/∂y' (into fyp) at (t, y, y'),
+    stored by column: ``fy[j, uband + i − j] = ∂F_i/∂y_j``.  Columns are perturbed in groups
+    that share no row (``lband + uband + 1`` groups for ∂F/∂y, fewer for the narrower ∂F/∂y')."""
+    n = y.size
+    yw = y.copy()
+    ypw = yp.copy()
+    rw = np.empty(n)
+    inc = np.empty(n)
+    for j in range(n):
+        inc[j] = max(SRUR * max(abs(y[j]), abs(h * yp[j])), scale[j])
+    for half in range(2):
+        out = fy if half == 0 else fyp
+        lo, up = (lband, uband) if half == 0 else (yp_lband, yp_uband)
+        width = lo + up + 1
+        for g in range(width):
+            for j in range(g, n, width):
+                if half == 0:
+                    yw[j] = y[j] + inc[j]
+                else:
+                    ypw[j] = yp[j] + inc[j] / h
+            model_residual(model, t, yw, ypw, rw, p)
+            cnt[C_RES] += 1
+            for j in range(g, n, width):
+                step = inc[j] if half == 0 else inc[j] / h
+                for i in range(max(0, j - up), min(n, j + lo + 1)):
+                    out[j, uband + i - j] = (rw[i] - r0[i]) / step
+                yw[j] = y[j]
+                ypw[j] = yp[j]
+    cnt[C_JAC] += 1
+
+
+@numba.njit(cache=True)
+def _factor(fy, fyp, c, lband, uband, lu, piv, cnt) -> int:
+    """LU of A = ∂F/∂y + ∂F/∂y' / c into (lu, piv)."""
+    width = lband + uband + 1
+    n = fy.shape[0]
+    inv_c = 1.0 / c
+    for j in range(n):
+        for k in range(width):
+            lu[j, lband + k] = fy[j, k] + fyp[j, k] * inv_c
+    cnt[C_LU] += 1
+    return band_factor(lu, lband, uband, piv)
+
+
+@numba.njit(cache=True)
+def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_scale, sc,
+            y, yp, d, r, dy, cnt):
+    """Corrector iterations with IDA's convergence test; returns (converged, iterations).
+
+    Converged when ss·‖Δ‖ ≤ 0.33 (norm in units of the error tolerance), ss = ρ/(1 − ρ)
+    from the observed contraction rate ρ (remembered across steps, 20 after a new matrix);
+    diverged when ρ > 0.9 or after four iterations.  On exit y = y⁽⁰⁾ + d.
+    """
+    n = y.size
+    all_mask = np.ones(n, dtype=np.bool_)
+    d[:] = 0.0
+    y[:] = y_pred
+    first_norm = 1.0
+    converged = False
+    k = 0
+    for k in range(NEWTON_MAXITER):
+        for i in range(n):
+            yp[i] = (d[i] + psi[i]) / c
+        model_residual(model, t_new, y, yp, r, p)
+        cnt[C_RES] += 1
+        finite = True
+        for i in range(n):
+            if not math.isfinite(r[i]):
+                finite = False
+                break
+        if not finite:
+            break
+        for i in range(n):
+            dy[i] = -r[i]
+        band_solve(lu, lband, uband, piv, dy)
+        for i in range(n):
+            dy[i] *= dy_scale
+            y[i] += dy[i]
+            d[i] += dy[i]
+        dy_norm = _rms(dy, scale, all_mask, n)
+        if k == 0:
+            first_norm = dy_norm
+            if dy_norm <= 1e-4 * NEWTON_TOL:
+                converged = True
+                break
+        else:
+            rate = (dy_norm / first_norm) ** (1.0 / k)
+            if rate > RATE_MAX:
+                break
+            sc[S_SS] = rate / (1.0 - rate)
+        if sc[S_SS] * dy_norm <= NEWTON_TOL:
+            converged = True
+            break
+    for i in range(n):
+        yp[i] = (d[i] + psi[i]) / c
+    return converged, k + 1
+
+
+@numba.njit(cache=True)
+def _start(D, sc, atol, rtol, errmask, n_err):
+    """Choose the first step after a (re)start: IDA's rule ‖h y'‖ ≤ ½ with h ≤ 1e-3 τ (IDA
+    would take 1e-3 of the distance to the next output; a fixed bound keeps the trajectory
+    independent of the output times).  On entry D[1] holds y'; on exit D[1] = h y'."""
+    n = D.shape[1]
+    scale = np.empty(n)
+    for i in range(n):
+        scale[i] = atol[i] + rtol * abs(D[0, i])
+    h = FIRST_STEP_MAX
+    yp_norm = _rms(D[1], scale, errmask, n_err)
+    if yp_norm * h > 0.5:
+        h = 0.5 / yp_norm
+    D[1] *= h
+    sc[S_H] = h
+    sc[S_ORDER] = 1
+    sc[S_NEQ] = 0
+    sc[S_LU_C] = 0.0
+    sc[S_START] = 0.0
+
+
+@numba.njit(cache=True)
+def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, nonneg,
+          lband, uband, yp_lband, yp_uband, work):
+    """One accepted BDF step (with as many rejected tries as it takes).  Returns a status."""
+    n = D.shape[1]
+    y_pred, psi, scale, y, yp, d, r, dy = (work[0], work[1], work[2], work[3], work[4],
+                                           work[5], work[6], work[7])
+    t = sc[S_T]
+    order = int(sc[S_ORDER])
+    h = sc[S_H]
+    min_step = 2.0 * abs(np.nextafter(t, np.inf) - t)
+    if h < min_step:
+        _change_d(D, order, min_step / h)
+        h = min_step
+        sc[S_NEQ] = 0
+    current_jac = False
+    n_iter = 0
+    n_fail = 0
+    while True:
+        if h < min_step:
+            sc[S_H] = h         # keep (D, h, order) consistent for a hand-over from here
+            sc[S_ORDER] = order
+            return STEP_TOO_SMALL
+        t_new = t + h
+        c = h / _ALPHA[order]
+        for i in range(n):
+            acc = 0.0
+            for j in range(order + 1):
+                acc += D[j, i]
+            y_pred[i] = acc
+            scale[i] = atol[i] + rtol * abs(acc)
+            acc = 0.0
+            for j in range(1, order + 1):
+                acc += _GAMMA[j] * D[j, i]
+            psi[i] = acc / _ALPHA[order]
+        converged = False
+        while not converged:
+            if sc[S_JAC] == 0.0:
+                for i in range(n):
+                    yp[i] = psi[i] / c
+                model_residual(model, t_new, y_pred, yp, r, p)
+                cnt[C_RES] += 1
+                _jacobian(model, p, t_new, y_pred, yp, r, c, scale, lband, uband, yp_lband,
+                          yp_uband, fy, fyp, cnt)
+                sc[S_JAC] = 1.0
+                sc[S_LU_C] = 0.0
+                current_jac = True
+            # As IDA: keep the factored matrix while c stays within a factor ~1.6 of the c it
+            # was built for, and scale the Newton corrections by 2/(1 + c_lu/c) instead.
+            ratio = sc[S_LU_C] / c
+            if ratio < LU_RATIO_MIN or ratio > LU_RATIO_MAX:
+                _factor(fy, fyp, c, lband, uband, lu, piv, cnt)
+                sc[S_LU_C] = c
+                sc[S_SS] = 20.0
+                ratio = 1.0
+            if c != sc[S_C_LAST]:
+                sc[S_SS] = 100.0    # as IDA: a new c voids the remembered contraction rate
+                sc[S_C_LAST] = c
+            converged, n_iter = _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband,
+                                        uband, scale, 2.0 / (1.0 + ratio), sc, y, yp, d, r,
+                                        dy, cnt)
+            if not converged:
+                if current_jac:
+                    break
+                sc[S_JAC] = 0.0     # stale Jacobian: refresh and retry at this step size
+        if not converged:
+            # As IDA: retry at a smaller step with a Jacobian evaluated there (it depends on
+            # y' = (d + ψ)/c, which changes with the step).
+            sc[S_JAC] = 0.0
+            cnt[C_NEWTON] += 1
+            n_fail += 1
+            if n_fail >= 3 and order > 1:
+                order = 1
+                sc[S_ORDER] = 1
+            _change_d(D, order, 0.25)
+            h *= 0.25
+            sc[S_NEQ] = 0
+            continue
+        safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
+        for i in range(n):
+            scale[i] = atol[i] + rtol * abs(y[i])
+        error_norm = _ERROR_CONST[order] * _rms(d, scale, errmask, n_err)
+        negative = False
+        for i in range(n):
+            if nonneg[i] and y[i] < -scale[i]:
+                negative = True
+                break
+        if error_norm > 1.0 or negative:
+            # As IDA: after the second failure in a row cut by 4, after the third also drop
+            # to order 1 -- the step history no longer describes a solution that changed
+            # character (a motor team detaching at once), and BDF1 is L-stable.
+            cnt[C_ERR] += 1
+            n_fail += 1
+            factor = 0.25
+            if n_fail == 1 and not negative:
+                factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
+            elif n_fail >= 3 and order > 1:
+                order = 1
+                sc[S_ORDER] = 1
+            _change_d(D, order, factor)
+            h *= factor
+            sc[S_NEQ] = 0
+            continue
+        break
+    # Accept: update the differences (D^{j+1} y_n = D^j y_n − D^j y_{n−1}; d = D^{k+1} y_n).
+    cnt[C_STEPS] += 1
+    sc[S_T] = t_new
+    neq = sc[S_NEQ] + 1
+    D[order + 2] = d - D[order + 1]
+    D[order + 1] = d
+    for i in range(order, -1, -1):
+        D[i] += D[i + 1]
+    if neq < order + 1:
+        sc[S_H] = h
+        sc[S_NEQ] = neq
+        return OK
+    # Order and step-size selection from the error estimates at orders k − 1, k, k + 1.
+    err_m = np.inf
+    if order > 1:
+        err_m = _ERROR_CONST[order - 1] * _rms(D[order], scale, errmask, n_err)
+    err_p = np.inf
+    if order < MAX_ORDER:
+        err_p = _ERROR_CONST[order + 1] * _rms(D[order + 2], scale, errmask, n_err)
+    best, delta = 0.0, 0
+    for j, e in enumerate((err_m, error_norm, err_p)):
+        f = np.inf if e == 0.0 else e ** (-1.0 / (order + j))
+        if j == 0 or f > best:
+            best, delta = f, j - 1
+    order += delta
+    factor = min(MAX_FACTOR, safety * best)
+    _change_d(D, order, factor)
+    sc[S_ORDER] = order
+    sc[S_H] = h * factor
+    sc[S_NEQ] = 0
+    return OK
+
+
+@numba.njit(cache=True)
+def interpolate(D, sc, t_out, y_out, yp_out):
+    """y and y' at t_out (within the last step) from the interpolating polynomial in D."""
+    order = int(sc[S_ORDER])
+    t = sc[S_T]
+    h = sc[S_H]
+    y_out[:] = D[0]
+    yp_out[:] = 0.0
+    prod, dprod = 1.0, 0.0
+    for k in range(order):
+        denom = h * (k + 1)
+        x = (t_out - (t - h * k)) / denom
+        dprod = dprod * x + prod / denom
+        prod = prod * x
+        y_out += prod * D[k + 1]
+        yp_out += dprod * D[k + 1]
+
+
+@numba.njit(cache=True)
+def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic, nonneg,
+            lband, uband, yp_lband, yp_uband, max_steps, y_out, yp_out):
+    """Step until the internal time passes ``t_out``; write y, y' there.  Returns a status.
+
+    After a (re)start, D[0] = y and D[1] = y' with ``sc[S_START] = 1``; the first step size is
+    chosen here (see _start).
+    """
+    n = D.shape[1]
+    errmask = np.empty(n, dtype=np.bool_)
+    n_err = 0
+    for i in range(n):
+        errmask[i] = not algebraic[i]
+        n_err += errmask[i]
+    if sc[S_START] != 0.0:
+        _start(D, sc, atol, rtol, errmask, n_err)
+    work = np.empty((8, n))
+    steps = 0
+    while sc[S_T] < t_out:
+        if steps >= max_steps:
+            return TOO_MANY_STEPS
+        status = _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err,
+                       nonneg, lband, uband, yp_lband, yp_uband, work)
+        if status != OK:
+            return status
+        steps += 1
+    interpolate(D, sc, t_out, y_out, yp_out)
+    for i in range(n):
+        if not (math.isfinite(y_out[i]) and math.isfinite(yp_out[i])):
+            return NON_FINITE
+        if nonneg[i] and y_out[i] < 0.0:
+            y_out[i] = 0.0
+    return OK
+
+
+@numba.njit(cache=True)
+def advance_outputs(model, p, times, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic,
+                    nonneg, lband, uband, yp_lband, yp_uband, max_steps, Y, YP):
+    """:func:`advance` to each of ``times`` (k,) in turn, writing rows of Y, YP (k, n).
+
+    Returns (status, outputs written); one call for a whole run saves a Python round trip
+    per output (10⁴ of them per 100 τ at the default output interval).
+    """
+    for k in range(times.size):
+        status = advance(model, p, times[k], D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
+                         algebraic, nonneg, lband, uband, yp_lband, yp_uband, max_steps, Y[k],
+                         YP[k])
+        if status != OK:
+            return status, k
+    return OK, times.size

@@ -1,0 +1,37 @@
+"""The package's DAE residuals behind one compiled entry point, selected by a model number.
+
+The compiled BDF kernel calls ``model_residual(model, t, y, yp, r, p)`` instead of taking the
+residual as an argument: numba cannot cache a function that receives another compiled function
+(every new process would recompile the integrator, ~15 s), but it can cache this dispatch.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from . import chemoeh, rd
+
+__all__ = ["RD", "CHEMOEH", "model_residual", "model_number"]
+
+RD, CHEMOEH = 0, 1
+_NUMBERS = {rd.residual: RD, chemoeh.residual: CHEMOEH}
+
+
+@numba.njit(cache=True)
+def model_residual(model: int, t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
+                   p: np.ndarray) -> None:
+    """F(t, y, y') of model ``model`` (RD or CHEMOEH) written into r."""
+    if model == RD:
+        rd.residual(t, y, yp, r, p)
+    else:
+        chemoeh.residual(t, y, yp, r, p)
+
+
+def model_number(residual) -> int:
+    """The number of a package residual (ValueError for any other function)."""
+    try:
+        return _NUMBERS[residual]
+    except (KeyError, TypeError):
+        raise ValueError("the compiled BDF integrator runs the package's residuals "
+                         "(rd.residual, chemoeh.residual); use integrator='ida' for others") from None

@@ -1,0 +1,130 @@
+"""The compiled BDF integrator: banded algebra, declared bands, agreement with IDA, chunking,
+and the batched driver against lone simulations."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import flagella_gym  # noqa: F401  (registers the envs)
+from flagella_gym.analysis import r_squared
+from flagella_gym.analysis.summary import mode_of
+from flagella_gym.envs.batched import BatchedSwimmerEnv
+from flagella_gym.models import adapter
+from flagella_gym.numerics.banded import band_factor, band_solve
+from flagella_gym.parameters import SwimmerParams, preset
+from flagella_gym.simulation import Simulation, SolverOptions, simulate
+from flagella_gym.simulation_batch import advance_all
+
+
+@pytest.mark.parametrize("kl,ku", [(3, 3), (5, 3), (9, 12)])
+def test_band_lu_with_pivoting_solves_like_a_dense_solve(kl, ku):
+    rng = np.random.default_rng(kl + ku)
+    n = 40
+    dense = np.zeros((n, n))
+    ab = np.zeros((n, 2 * kl + ku + 1))
+    for i in range(n):
+        for j in range(max(0, i - kl), min(n, i + ku + 1)):
+            # a small diagonal on every third row: the factorisation must pivot
+            small = i == j and i % 3 == 0
+            dense[i, j] = ab[j, kl + ku + i - j] = rng.normal() * (1e-3 if small else 1.0)
+    piv = np.zeros(n, dtype=np.int64)
+    assert band_factor(ab, kl, ku, piv) == 0
+    b = rng.normal(size=n)
+    x = b.copy()
+    band_solve(ab, kl, ku, piv, x)
+    expected = np.linalg.solve(dense, b)
+    np.testing.assert_allclose(x, expected, rtol=1e-8, atol=1e-8 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("model", ["rd", "chemoeh"])
+def test_declared_bands_cover_the_measured_jacobian(model):
+    """Every nonzero of dF/dy and dF/dy' (by finite differences) lies inside the declared band."""
+    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    points = 12
+    sim = Simulation(model, params if model == "chemoeh" else preset("bull-sperm"),
+                     SolverOptions(points=points))
+    sim.advance(3.0)            # a beating state: every coupling active
+    y, yp = sim.state
+    a = adapter(model)
+    p = a.pack_params(sim.params, points)
+    r0 = np.empty_like(y)
+    a.residual(0.0, y, yp, r0, p)
+    for which, (lower, upper) in (("y", (a.lband, a.uband)), ("yp", a.yp_band)):
+        for j in range(y.size):
+            yy, pp = y.copy(), yp.copy()
+            (yy if which == "y" else pp)[j] += 1e-6
+            r = np.empty_like(y)
+            a.residual(0.0, yy, pp, r, p)
+            rows = np.flatnonzero(np.abs(r - r0) > 1e-12)
+            assert np.all(rows - j <= lower) and np.all(j - rows <= upper), (which, j, rows)
+
+
+def test_bdf_and_ida_reach_the_same_bull_sperm_limit_cycle():
+    params = preset("bull-sperm")
+    runs = {name: simulate("rd", params, 60.0, options=SolverOptions(integrator=name))
+            for name in ("bdf", "ida")}
+    slack = 10 * SolverOptions().atol_motors    # IDA keeps n ≥ 0 to about its tolerance
+    for ds in runs.values():
+        assert ds.attrs["status"] == "completed"
+        for n in (ds["n_plus"], ds["n_minus"]):
+            assert -slack <= float(n.min()) and float(n.max()) <= 1.0
+    assert float(runs["bdf"]["n_plus"].min()) >= 0.0       # the BDF's outputs are clipped
+    assert r_squared(mode_of(runs["bdf"]).mode, mode_of(runs["ida"]).mode) > 0.999
+    assert runs["bdf"].attrs["solver_steps"] > 0
+
+
+def test_bdf_output_times_do_not_change_the_trajectory():
+    """Outputs are interpolated and IDA windows start from accepted steps only: a run advanced
+    in odd chunks equals the one-piece run bit for bit (15 τ include an IDA hand-over)."""
+    params = preset("bull-sperm")
+    whole = Simulation("rd", params)
+    whole.advance(15.0)
+    pieces = Simulation("rd", params)
+    for t in np.arange(0.37, 15.0, 0.37):
+        pieces.advance(float(t))
+    pieces.advance(15.0)
+    assert whole.statistics()["ida_fallbacks"] >= 1
+    np.testing.assert_array_equal(whole.state[0], pieces.state[0])
+
+
+@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
+def test_advance_all_matches_lone_simulations_bit_for_bit(model):
+    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    options = SolverOptions(points=31)
+    starts = []
+    for k in range(3):
+        sim = Simulation(model, params.replace(mu_a=2000.0 + 100 * k), options)
+        sim.advance(5.0 + k)
+        starts.append(sim.snapshot())
+    lone = [Simulation.restore(s) for s in starts]
+    for sim in lone:
+        sim.advance(sim.t + 1.5)
+    batch = [Simulation.restore(s) for s in starts]
+    assert advance_all(batch, [s.t + 1.5 for s in starts]) == ["", "", ""]
+    for a, b in zip(lone, batch):
+        assert a.t == b.t
+        np.testing.assert_array_equal(a.state[0], b.state[0])
+        np.testing.assert_array_equal(a.pose, b.pose)
+
+
+@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
+def test_batched_vector_env_equals_sync_vector_env(model):
+    """Same seeds, same actions: identical observations, rewards and episode ends, across an
+    autoreset (max_time 1.5 τ ends every episode after three 0.5 τ steps)."""
+    kwargs = dict(model=model, max_time=1.5, points=31)
+    batched = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, **kwargs)
+    sync = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, vectorization_mode="sync",
+                        **kwargs)
+    assert isinstance(batched, BatchedSwimmerEnv)
+    rng = np.random.default_rng(1)
+    actions = [rng.uniform(-1, 1, size=batched.action_space.shape) for _ in range(5)]
+    results = []
+    for env in (batched, sync):
+        out = [env.reset(seed=7)[0]]
+        for a in actions:
+            obs, reward, terminated, truncated, _ = env.step(a)
+            out += [obs, reward, terminated, truncated]
+        results.append(out)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)
+    assert any(np.any(x) for x in results[0][4::4])     # an episode did end (truncation)
