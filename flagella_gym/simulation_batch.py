@@ -37,63 +37,77 @@ def _sub_steps(t_from: float, t_to: float, dt: float) -> int:
     return count
 
 
-def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
-    """One stack of same-model, same-size BDF simulations; returns failure reasons."""
+def _gather(sims: list) -> dict[str, np.ndarray]:
+    """Stack the integrator arrays, states, poses and body caches of ``sims``."""
     solvers: list[BDFSolver] = [sim._solver for sim in sims]
-    first = solvers[0]
-    k, n = len(sims), first._y.size
-    decoupled = np.array([sim.model == "decoupled" for sim in sims])
-    stack = {name: np.stack([s.arrays[name] for s in solvers]) for name in _STACKED}
-    params = np.stack([s.params for s in solvers])
-    atol = np.stack([s.atol for s in solvers])
-    rtol = np.array([s.rtol for s in solvers])
-    y_now = np.stack([s._y for s in solvers])
-    yp_now = np.stack([s._yp for s in solvers])
-    y_out, yp_out = np.empty((k, n)), np.empty((k, n))
-    pose = np.stack([sim._pose for sim in sims])
-    body = np.zeros((k, 5))
-    body_state = np.zeros((k, 5))
-    for i, sim in enumerate(sims):
-        body_state[i, B_T] = solvers[i].t
-        if decoupled[i]:
-            body[i] = body_vector(sim.params)
-            cache = sim._body_cache
-            if cache is not None and cache[0] == solvers[i].t:
-                body_state[i, 1:4] = cache[1]
-                body_state[i, B_VALID] = 1.0
-    bands = np.array([first.lband, first.uband, *first.yp_band], dtype=np.int64)
-    start = _time.perf_counter()
-    status = advance_stack(first._model, decoupled, params, body, stack["D"], stack["fy"],
-                           stack["fyp"], stack["lu"], stack["piv"], stack["sc"], stack["cnt"],
-                           atol, rtol, first.algebraic, first.nonnegative, bands,
-                           first.max_steps, y_now, yp_now, y_out, yp_out, pose, body_state,
-                           t_out, sims[0].body_dt)
-    wall = (_time.perf_counter() - start) / k
-    reasons = []
+    k, n = len(sims), solvers[0]._y.size
+    g = {name: np.stack([s.arrays[name] for s in solvers]) for name in _STACKED}
+    g["decoupled"] = np.array([sim.model == "decoupled" for sim in sims])
+    g["params"] = np.stack([s.params for s in solvers])
+    g["atol"] = np.stack([s.atol for s in solvers])
+    g["rtol"] = np.array([s.rtol for s in solvers])
+    g["y_now"] = np.stack([s._y for s in solvers])
+    g["yp_now"] = np.stack([s._yp for s in solvers])
+    g["y_out"], g["yp_out"] = np.empty((k, n)), np.empty((k, n))
+    g["pose"] = np.stack([sim._pose for sim in sims])
+    g["body"], g["body_state"] = np.zeros((k, 5)), np.zeros((k, 5))
     for i, (sim, solver) in enumerate(zip(sims, solvers)):
+        g["body_state"][i, B_T] = solver.t
+        if sim.model == "decoupled":
+            g["body"][i] = body_vector(sim.params)
+            cache = sim._body_cache
+            if cache is not None and cache[0] == solver.t:
+                g["body_state"][i, 1:4] = cache[1]
+                g["body_state"][i, B_VALID] = 1.0
+    return g
+
+
+def _scatter(sims: list, g: dict[str, np.ndarray], status: np.ndarray,
+             t_out: np.ndarray, wall: float) -> list[str]:
+    """Write the stack back; a swimmer whose kernel call failed finishes its interval through
+    its own Simulation.advance, whose next kernel call is the one that failed."""
+    reasons = []
+    for i, sim in enumerate(sims):
+        solver: BDFSolver = sim._solver
         for name in _STACKED:
-            solver.arrays[name][...] = stack[name][i]
+            solver.arrays[name][...] = g[name][i]
         solver.stats.wall_time_s += wall
-        reached = body_state[i, B_T] if decoupled[i] else (t_out[i] if status[i] == 0
-                                                             else solver.t)
-        if decoupled[i]:
+        if g["decoupled"][i]:
+            reached = float(g["body_state"][i, B_T])
             solver.stats.outputs += _sub_steps(solver.t, reached, sim.body_dt)
-            solver._y[:], solver._yp[:] = y_now[i], yp_now[i]
-            sim._pose[:] = pose[i]
-            sim._body_cache = (float(reached), body_state[i, 1:4].copy())
+            solver._y[:], solver._yp[:] = g["y_now"][i], g["yp_now"][i]
+            sim._pose[:] = g["pose"][i]
+            sim._body_cache = (reached, g["body_state"][i, 1:4].copy())
         elif status[i] == kernel.OK:
-            solver._y[:], solver._yp[:] = y_out[i], yp_out[i]
+            reached = float(t_out[i])
+            solver._y[:], solver._yp[:] = g["y_out"][i], g["yp_out"][i]
             solver.stats.outputs += 1
-        solver.t = float(reached)
+        else:
+            reached = solver.t
+        solver.t = reached
         reasons.append("")
         if status[i] != kernel.OK:
-            # Finish as a lone swimmer would: its next kernel call is the one that failed.
             solver.pending_status = int(status[i])
             try:
                 sim.advance(float(t_out[i]))
             except (SolverFailure, RuntimeError) as exc:
                 reasons[i] = str(exc)
     return reasons
+
+
+def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
+    """One stack of same-model, same-size BDF simulations; returns failure reasons."""
+    first: BDFSolver = sims[0]._solver
+    g = _gather(sims)
+    bands = np.array([first.lband, first.uband, *first.yp_band], dtype=np.int64)
+    start = _time.perf_counter()
+    status = advance_stack(first._model, g["decoupled"], g["params"], g["body"], g["D"],
+                           g["fy"], g["fyp"], g["lu"], g["piv"], g["sc"], g["cnt"], g["atol"],
+                           g["rtol"], first.algebraic, first.nonnegative, bands,
+                           first.max_steps, g["y_now"], g["yp_now"], g["y_out"], g["yp_out"],
+                           g["pose"], g["body_state"], t_out, sims[0].body_dt)
+    wall = (_time.perf_counter() - start) / len(sims)
+    return _scatter(sims, g, status, t_out, wall)
 
 
 def advance_all(sims: Sequence, t_out: Sequence[float]) -> list[str]:

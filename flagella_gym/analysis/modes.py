@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.fft import next_fast_len, rfft
 
 __all__ = ["FundamentalMode", "fundamental_mode", "r_squared", "wave_direction",
            "tip_amplitude", "phase_drop"]
@@ -51,7 +52,7 @@ def fundamental_mode(signal: np.ndarray, time: np.ndarray, *, pad: int = 8) -> F
     """Fundamental mode of ``signal`` (n_t, m) sampled at uniform ``time`` (n_t,).
 
     The frequency is the peak of the arclength-averaged power spectrum (Hann window,
-    zero-padded ``pad``-fold), refined by parabolic interpolation of log-power; the mode is the
+    zero-padded at least ``pad``-fold), refined by parabolic interpolation of log-power; the mode is the
     windowed projection at that frequency.  Use > 20 periods for the paper's accuracy.
     """
     signal = np.asarray(signal, dtype=float)
@@ -61,8 +62,10 @@ def fundamental_mode(signal: np.ndarray, time: np.ndarray, *, pad: int = 8) -> F
     mean = signal.mean(axis=0)
     fluct = signal - mean
     window = np.hanning(time.shape[0])
-    n_fft = pad * time.shape[0]
-    spectrum = np.fft.rfft(fluct * window[:, None], n=n_fft, axis=0)
+    # A length with small prime factors: pad·n_t can hold a large prime (5001 = 3·1667), and
+    # pocketfft then falls back to Bluestein's algorithm, ~30x slower.
+    n_fft = next_fast_len(pad * time.shape[0], real=True)
+    spectrum = rfft(fluct * window[:, None], n=n_fft, axis=0)
     power = (np.abs(spectrum) ** 2).mean(axis=1)
     power[0] = 0.0
     k = int(np.argmax(power))

@@ -14,7 +14,6 @@ IDA); SUNDIALS IDA throughout is measured alongside.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -29,9 +28,10 @@ __all__ = ["run_rd_bench"]
 
 
 def _ours(params: MotorParams, t_end: float, integrator: str = "bdf") -> tuple[float, object]:
-    start = time.perf_counter()
+    """Integration wall time (the run loop with its outputs, as the baseline reports its own:
+    neither counts building the Dataset) and the result."""
     ds = simulate_rd(params, t_end, options=SolverOptions(integrator=integrator))
-    return time.perf_counter() - start, ds
+    return float(ds.attrs["wall_time_s"]), ds
 
 
 def _motors_in_range(ds, slack: float = 1e-5) -> bool:
