@@ -291,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bsweep = bench_kinds.add_parser("sweep", help="paper-grid sample on Dask, 1 and 2 workers")
     bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
-    bsweep.add_argument("--sample", type=int, default=8, help="paper-grid runs per measurement")
+    bsweep.add_argument("--sample", type=int, default=16, help="paper-grid runs per measurement")
     bsweep.add_argument("--seed", type=int, default=0)
     bsweep.set_defaults(func=_cmd_bench_sweep)
 

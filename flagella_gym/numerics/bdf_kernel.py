@@ -82,12 +82,22 @@ def _rms(x: np.ndarray, scale: np.ndarray, mask: np.ndarray, count: int) -> floa
 
 
 @numba.njit(cache=True)
-def _change_d(D: np.ndarray, order: int, factor: float) -> None:
+def _rms_all(x: np.ndarray, scale: np.ndarray) -> float:
+    """sqrt(mean of (x/scale)²)."""
+    acc = 0.0
+    for i in range(x.size):
+        v = x[i] / scale[i]
+        acc += v * v
+    return math.sqrt(acc / x.size)
+
+
+@numba.njit(cache=True)
+def _change_d(D: np.ndarray, order: int, factor: float, small: np.ndarray) -> None:
     """Rescale the differences in D for a step size multiplied by ``factor`` (scipy's
-    change_D: D[:k+1] ← (R U)ᵀ D[:k+1]), without temporaries beyond a (k+1)² matrix."""
+    change_D: D[:k+1] ← (R U)ᵀ D[:k+1]); ``small`` (4, 6, 6) is scratch (no allocation in
+    the stepping loop: allocations contend between the threads of a batched call)."""
     k = order + 1
-    r = np.empty((MAX_ORDER + 1, MAX_ORDER + 1))
-    u = np.empty((MAX_ORDER + 1, MAX_ORDER + 1))
+    r, u, ru, col = small[0], small[1], small[2], small[3, 0]
     for j in range(k):
         r[0, j] = 1.0
         u[0, j] = 1.0
@@ -97,7 +107,6 @@ def _change_d(D: np.ndarray, order: int, factor: float) -> None:
         for j in range(1, k):
             r[i, j] = r[i - 1, j] * (i - 1 - factor * j) / i
             u[i, j] = u[i - 1, j] * (i - 1 - j) / i
-    ru = np.zeros((MAX_ORDER + 1, MAX_ORDER + 1))
     for i in range(k):
         for j in range(k):
             acc = 0.0
@@ -105,7 +114,6 @@ def _change_d(D: np.ndarray, order: int, factor: float) -> None:
                 acc += r[i, m] * u[m, j]
             ru[i, j] = acc
     n = D.shape[1]
-    col = np.empty(MAX_ORDER + 1)
     for c in range(n):
         for i in range(k):
             acc = 0.0
@@ -118,15 +126,15 @@ def _change_d(D: np.ndarray, order: int, factor: float) -> None:
 
 @numba.njit(cache=True)
 def _jacobian(model, p, t, y, yp, r0, h, scale, lband, uband, yp_lband, yp_uband, fy, fyp,
-              cnt):
+              cnt, scratch):
     """Difference-quotient band Jacobians ∂F/∂y (into fy) and ∂F/∂y' (into fyp) at (t, y, y'),
     stored by column: ``fy[j, uband + i − j] = ∂F_i/∂y_j``.  Columns are perturbed in groups
-    that share no row (``lband + uband + 1`` groups for ∂F/∂y, fewer for the narrower ∂F/∂y')."""
+    that share no row (``lband + uband + 1`` groups for ∂F/∂y, fewer for the narrower ∂F/∂y').
+    ``scratch`` (4, n) holds the perturbed y, y', residual and increments."""
     n = y.size
-    yw = y.copy()
-    ypw = yp.copy()
-    rw = np.empty(n)
-    inc = np.empty(n)
+    yw, ypw, rw, inc = scratch[0], scratch[1], scratch[2], scratch[3]
+    yw[:] = y
+    ypw[:] = yp
     for j in range(n):
         inc[j] = max(SRUR * max(abs(y[j]), abs(h * yp[j])), scale[j])
     for half in range(2):
@@ -173,7 +181,6 @@ def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_sc
     diverged when ρ > 0.9 or after four iterations.  On exit y = y⁽⁰⁾ + d.
     """
     n = y.size
-    all_mask = np.ones(n, dtype=np.bool_)
     d[:] = 0.0
     y[:] = y_pred
     first_norm = 1.0
@@ -198,7 +205,7 @@ def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_sc
             dy[i] *= dy_scale
             y[i] += dy[i]
             d[i] += dy[i]
-        dy_norm = _rms(dy, scale, all_mask, n)
+        dy_norm = _rms_all(dy, scale)
         if k == 0:
             first_norm = dy_norm
             if dy_norm <= 1e-4 * NEWTON_TOL:
@@ -218,13 +225,11 @@ def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_sc
 
 
 @numba.njit(cache=True)
-def _start(D, sc, atol, rtol, errmask, n_err):
+def _start(D, sc, atol, rtol, errmask, n_err, scale):
     """Choose the first step after a (re)start: IDA's rule ‖h y'‖ ≤ ½ with h ≤ 1e-3 τ (IDA
     would take 1e-3 of the distance to the next output; a fixed bound keeps the trajectory
     independent of the output times).  On entry D[1] holds y'; on exit D[1] = h y'."""
-    n = D.shape[1]
-    scale = np.empty(n)
-    for i in range(n):
+    for i in range(D.shape[1]):
         scale[i] = atol[i] + rtol * abs(D[0, i])
     h = FIRST_STEP_MAX
     yp_norm = _rms(D[1], scale, errmask, n_err)
@@ -240,8 +245,9 @@ def _start(D, sc, atol, rtol, errmask, n_err):
 
 @numba.njit(cache=True)
 def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, nonneg,
-          lband, uband, yp_lband, yp_uband, work):
-    """One accepted BDF step (with as many rejected tries as it takes).  Returns a status."""
+          lband, uband, yp_lband, yp_uband, work, small):
+    """One accepted BDF step (with as many rejected tries as it takes).  Returns a status.
+    ``work`` (12, n) and ``small`` (4, 6, 6) are scratch."""
     n = D.shape[1]
     y_pred, psi, scale, y, yp, d, r, dy = (work[0], work[1], work[2], work[3], work[4],
                                            work[5], work[6], work[7])
@@ -250,7 +256,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
     h = sc[S_H]
     min_step = 2.0 * abs(np.nextafter(t, np.inf) - t)
     if h < min_step:
-        _change_d(D, order, min_step / h)
+        _change_d(D, order, min_step / h, small)
         h = min_step
         sc[S_NEQ] = 0
     current_jac = False
@@ -281,7 +287,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
                 model_residual(model, t_new, y_pred, yp, r, p)
                 cnt[C_RES] += 1
                 _jacobian(model, p, t_new, y_pred, yp, r, c, scale, lband, uband, yp_lband,
-                          yp_uband, fy, fyp, cnt)
+                          yp_uband, fy, fyp, cnt, work[8:12])
                 sc[S_JAC] = 1.0
                 sc[S_LU_C] = 0.0
                 current_jac = True
@@ -312,7 +318,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             if n_fail >= 3 and order > 1:
                 order = 1
                 sc[S_ORDER] = 1
-            _change_d(D, order, 0.25)
+            _change_d(D, order, 0.25, small)
             h *= 0.25
             sc[S_NEQ] = 0
             continue
@@ -337,7 +343,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             elif n_fail >= 3 and order > 1:
                 order = 1
                 sc[S_ORDER] = 1
-            _change_d(D, order, factor)
+            _change_d(D, order, factor, small)
             h *= factor
             sc[S_NEQ] = 0
             continue
@@ -368,7 +374,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             best, delta = f, j - 1
     order += delta
     factor = min(MAX_FACTOR, safety * best)
-    _change_d(D, order, factor)
+    _change_d(D, order, factor, small)
     sc[S_ORDER] = order
     sc[S_H] = h * factor
     sc[S_NEQ] = 0
@@ -407,15 +413,16 @@ def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic
     for i in range(n):
         errmask[i] = not algebraic[i]
         n_err += errmask[i]
+    work = np.empty((12, n))
+    small = np.empty((4, MAX_ORDER + 1, MAX_ORDER + 1))
     if sc[S_START] != 0.0:
-        _start(D, sc, atol, rtol, errmask, n_err)
-    work = np.empty((8, n))
+        _start(D, sc, atol, rtol, errmask, n_err, work[0])
     steps = 0
     while sc[S_T] < t_out:
         if steps >= max_steps:
             return TOO_MANY_STEPS
         status = _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err,
-                       nonneg, lband, uband, yp_lband, yp_uband, work)
+                       nonneg, lband, uband, yp_lband, yp_uband, work, small)
         if status != OK:
             return status
         steps += 1
