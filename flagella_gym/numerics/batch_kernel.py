@@ -69,15 +69,20 @@ def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol,
     k = P.shape[0]
     status = np.zeros(k, dtype=np.int64)
     for i in numba.prange(k):
+        # Private copies of the small per-swimmer rows: the counters change on every residual
+        # call, and neighbouring swimmers' rows share cache lines (false sharing).
+        sc_i, cnt_i = sc[i].copy(), cnt[i].copy()
+        pose_i, body_i = pose[i].copy(), body_state[i].copy()
         if decoupled[i]:
             status[i] = _advance_decoupled(model, P[i], body[i], D[i], fy[i], fyp[i], lu[i],
-                                           piv[i], sc[i], cnt[i], atol[i], rtol[i], algebraic,
+                                           piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
                                            nonneg, bands, max_steps, y_now[i], yp_now[i],
-                                           y_out[i], yp_out[i], pose[i], body_state[i],
-                                           t_out[i], body_dt)
+                                           y_out[i], yp_out[i], pose_i, body_i, t_out[i],
+                                           body_dt)
         else:
             status[i] = kernel.advance(model, P[i], t_out[i], D[i], fy[i], fyp[i], lu[i],
-                                       piv[i], sc[i], cnt[i], atol[i], rtol[i], algebraic,
+                                       piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
                                        nonneg, bands[0], bands[1], bands[2], bands[3],
                                        max_steps, y_out[i], yp_out[i])
+        sc[i], cnt[i], pose[i], body_state[i] = sc_i, cnt_i, pose_i, body_i
     return status

@@ -1,21 +1,24 @@
 """Compiled variable-order BDF steps for banded index-1 DAEs F(t, y, y') = 0 (the kernel).
 
-The algorithm is scipy's ``BDF`` (Shampine & Reichelt's quasi-constant step NDF/BDF of orders
+The method is scipy's ``BDF`` (Shampine & Reichelt's quasi-constant-step NDF/BDF of orders
 1–5, kept as a modified-divided-difference array ``D``), generalised from y' = f(y) to the
 implicit form IDA solves, and written for numba so that whole chunks run without returning to
 Python.  The corrector for a step to t + h with predictor y⁽⁰⁾ = Σ D[:k+1] solves
 
     F(t + h, y⁽⁰⁾ + d, (d + ψ)/c) = 0,    c = h/α_k,  ψ = Σ_j γ_j D[j] / α_k
 
-by Newton with the banded matrix A = ∂F/∂y + (1/c) ∂F/∂y'.  The two Jacobian halves are
-kept separately (difference quotients with ``lband + uband + 1`` column groups each), so a
-new step size only refactors A instead of re-evaluating the Jacobian; the Jacobian itself is
-refreshed only when Newton fails to converge (as in scipy).  Algebraic unknowns are excluded
-from the error test, as IDA's ``suppressalg``.
+by Newton with the banded matrix A = ∂F/∂y + (1/c) ∂F/∂y'.  From IDA it takes what made the
+paper's fitted sets run: the Newton convergence test (ss·‖Δ‖ ≤ 0.33 in tolerance units, the
+contraction rate remembered across steps and reset when c changes; ρ > 0.9 diverges), the
+failure handling (cuts by 4 after repeated failures, order 1 after the third, a Jacobian
+re-evaluated at the new step after a convergence failure) and the reuse of a factored matrix
+while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (difference
+quotients, one column group per band width), so a new c only refactors.  Algebraic unknowns
+are excluded from the error test, as IDA's ``suppressalg``.
 
-All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it,
-pickle it, or stack it for many swimmers.  Scalars are kept in ``sc`` (indices ``S_*``), counters
-in ``cnt`` (indices ``C_*``).
+All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it or
+stack it for many swimmers (:mod:`.batch_kernel`).  Scalars are kept in ``sc`` (indices
+``S_*``), counters in ``cnt`` (indices ``C_*``).
 """
 
 from __future__ import annotations
@@ -28,8 +31,9 @@ import numpy as np
 from ..physics.residuals import model_residual
 from .banded import band_factor, band_solve
 
-__all__ = ["MAX_ORDER", "new_state", "advance", "advance_outputs", "interpolate", "S_T", "S_H", "S_ORDER", "COUNTER_NAMES",
-           "OK", "TOO_MANY_STEPS", "STEP_TOO_SMALL", "STATUS_MESSAGES"]
+__all__ = ["MAX_ORDER", "new_state", "advance", "advance_outputs", "interpolate", "S_T", "S_H",
+           "S_ORDER", "COUNTER_NAMES", "OK", "TOO_MANY_STEPS", "STEP_TOO_SMALL", "NON_FINITE",
+           "STATUS_MESSAGES"]
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
