@@ -45,6 +45,8 @@ class BatchedSwimmerEnv(SyncVectorEnv):
         super().__init__(makers, autoreset_mode=autoreset_mode)
 
     def step(self, actions):
+        """As ``SyncVectorEnv.step``: apply every action, advance all swimmers in one compiled
+        call, then observations, rewards and autoresets per swimmer."""
         infos: dict[str, Any] = {}
         stepping: list[tuple[int, str]] = []
         for i, action in enumerate(iterate(self.action_space, actions)):

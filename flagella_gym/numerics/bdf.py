@@ -115,30 +115,28 @@ class BDFSolver(OutputState):
         k = 0
         a = self.arrays
         YP = np.empty_like(Y)
-        start = _time.perf_counter()
-        try:
-            while k < len(times):
-                if not (self.pending_status or self.in_ida_window):
-                    status, done = kernel.advance_outputs(
-                        self._model, self.params, times[k:], a["D"], a["fy"], a["fyp"],
-                        a["lu"], a["piv"], a["sc"], a["cnt"], self.atol, self.rtol,
-                        self.algebraic, self.nonnegative, self.lband, self.uband,
-                        *self.yp_band, self.max_steps, Y[k:], YP[k:])
-                    k += done
-                    self.stats.outputs += done
-                    if done:
-                        self._y[:], self._yp[:] = Y[k - 1], YP[k - 1]
-                        self.t = float(times[k - 1])
-                    if status == kernel.OK:
-                        break
-                    self.pending_status = status    # handled by advance() as its own
-                try:
-                    Y[k] = self.advance(float(times[k]))[0]
-                except SolverFailure as failure:
-                    return k, failure
-                k += 1
-        finally:
-            self.stats.wall_time_s += _time.perf_counter() - start
+        while k < len(times):
+            if not (self.pending_status or self.in_ida_window):
+                start = _time.perf_counter()
+                status, done = kernel.advance_outputs(
+                    self._model, self.params, times[k:], a["D"], a["fy"], a["fyp"], a["lu"],
+                    a["piv"], a["sc"], a["cnt"], self.atol, self.rtol, self.algebraic,
+                    self.nonnegative, self.lband, self.uband, *self.yp_band, self.max_steps,
+                    Y[k:], YP[k:])
+                self.stats.wall_time_s += _time.perf_counter() - start
+                k += done
+                self.stats.outputs += done
+                if done:
+                    self._y[:], self._yp[:] = Y[k - 1], YP[k - 1]
+                    self.t = float(times[k - 1])
+                if status == kernel.OK:
+                    break
+                self.pending_status = status    # handled by advance() as its own
+            try:                                # an IDA window, or the failure above
+                Y[k] = self.advance(float(times[k]))[0]
+            except SolverFailure as failure:
+                return k, failure
+            k += 1
         return k, None
 
     @property
