@@ -17,8 +17,13 @@ import numpy as np
 
 __all__ = ["band_factor", "band_solve"]
 
+#: Floating-point licences for the elimination loops: contraction to FMA, reassociation and
+#: reciprocals (10-15 % faster), but not "no NaN / no inf" -- a failing Newton iterate must
+#: still show up as non-finite, not as an arbitrary pivot choice.
+_FAST = {"contract", "reassoc", "arcp"}
 
-@numba.njit(cache=True)
+
+@numba.njit(cache=True, fastmath=_FAST)
 def band_factor(ab: np.ndarray, kl: int, ku: int, piv: np.ndarray) -> int:
     """Factor ``ab`` in place as P L U; ``piv`` (n,) receives the row interchanges.
 
@@ -63,7 +68,7 @@ def band_factor(ab: np.ndarray, kl: int, ku: int, piv: np.ndarray) -> int:
     return info
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=_FAST)
 def band_solve(ab: np.ndarray, kl: int, ku: int, piv: np.ndarray, b: np.ndarray) -> None:
     """Solve A x = b in place (``b`` (n,) becomes x) with the factors of :func:`band_factor`."""
     n = ab.shape[0]
