@@ -46,6 +46,7 @@ def _gather(sims: list) -> dict[str, np.ndarray]:
     g["params"] = np.stack([s.params for s in solvers])
     g["atol"] = np.stack([s.atol for s in solvers])
     g["rtol"] = np.array([s.rtol for s in solvers])
+    g["max_steps"] = np.array([s.max_steps for s in solvers], dtype=np.int64)
     g["y_now"] = np.stack([s._y for s in solvers])
     g["yp_now"] = np.stack([s._yp for s in solvers])
     g["y_out"], g["yp_out"] = np.empty((k, n)), np.empty((k, n))
@@ -104,7 +105,7 @@ def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
     status = advance_stack(first._model, g["decoupled"], g["params"], g["body"], g["D"],
                            g["fy"], g["fyp"], g["lu"], g["piv"], g["sc"], g["cnt"], g["atol"],
                            g["rtol"], first.algebraic, first.nonnegative, bands,
-                           first.max_steps, g["y_now"], g["yp_now"], g["y_out"], g["yp_out"],
+                           g["max_steps"], g["y_now"], g["yp_now"], g["y_out"], g["yp_out"],
                            g["pose"], g["body_state"], t_out, sims[0].body_dt)
     wall = (_time.perf_counter() - start) / len(sims)
     return _scatter(sims, g, status, t_out, wall)

@@ -128,3 +128,16 @@ def test_batched_vector_env_equals_sync_vector_env(model):
     for a, b in zip(*results):
         np.testing.assert_array_equal(a, b)
     assert any(np.any(x) for x in results[0][4::4])     # an episode did end (truncation)
+
+
+def test_batched_env_ends_only_the_failing_swimmers_episode():
+    """A solver failure in one swimmer of the batch truncates that episode, flags it in
+    ``info`` and keeps its last finite observation; the other swimmers step on."""
+    env = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, model="decoupled", points=31)
+    obs0, _ = env.reset(seed=3)
+    env.unwrapped.envs[1].unwrapped._sim._solver.max_steps = 2   # cannot reach the next output
+    obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert list(truncated) == [False, True, False] and not terminated.any()
+    assert list(info["solver_failed"]) == [False, True, False]
+    assert np.all(np.isfinite(obs))
+    np.testing.assert_array_equal(obs[1], obs0[1])

@@ -62,7 +62,8 @@ def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol,
     """Advance swimmer i of the stack to ``t_out[i]``; returns the statuses (k,).
 
     Shapes: P (k, n_params), body (k, 5), D (k, 8, n), fy/fyp (k, n, w), lu (k, n, w'),
-    piv (k, n), sc (k, 8), cnt (k, 6), atol/y_now/yp_now/y_out/yp_out (k, n), rtol (k,),
+    piv (k, n), sc (k, 9), cnt (k, 6), atol/y_now/yp_now/y_out/yp_out (k, n), rtol (k,),
+    max_steps (k,),
     pose (k, 3), body_state (k, 5), t_out (k,); algebraic, nonneg (n,) and bands (4,) shared.
     For the others y_out, yp_out receive the state at t_out.
     """
@@ -76,13 +77,13 @@ def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol,
         if decoupled[i]:
             status[i] = _advance_decoupled(model, P[i], body[i], D[i], fy[i], fyp[i], lu[i],
                                            piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
-                                           nonneg, bands, max_steps, y_now[i], yp_now[i],
+                                           nonneg, bands, max_steps[i], y_now[i], yp_now[i],
                                            y_out[i], yp_out[i], pose_i, body_i, t_out[i],
                                            body_dt)
         else:
             status[i] = kernel.advance(model, P[i], t_out[i], D[i], fy[i], fyp[i], lu[i],
                                        piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
                                        nonneg, bands[0], bands[1], bands[2], bands[3],
-                                       max_steps, y_out[i], yp_out[i])
+                                       max_steps[i], y_out[i], yp_out[i])
         sc[i], cnt[i], pose[i], body_state[i] = sc_i, cnt_i, pose_i, body_i
     return status
