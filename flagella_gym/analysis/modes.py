@@ -52,8 +52,8 @@ def fundamental_mode(signal: np.ndarray, time: np.ndarray, *, pad: int = 8) -> F
     """Fundamental mode of ``signal`` (n_t, m) sampled at uniform ``time`` (n_t,).
 
     The frequency is the peak of the arclength-averaged power spectrum (Hann window,
-    zero-padded at least ``pad``-fold), refined by parabolic interpolation of log-power; the mode is the
-    windowed projection at that frequency.  Use > 20 periods for the paper's accuracy.
+    zero-padded at least ``pad``-fold), refined by parabolic interpolation of log-power; the
+    mode is the windowed projection at that frequency.  Use > 20 periods for the paper's accuracy.
     """
     signal = np.asarray(signal, dtype=float)
     if signal.ndim != 2 or signal.shape[0] != time.shape[0] or signal.shape[0] < 8:

@@ -1,4 +1,4 @@
-"""The chemo-elastohydrodynamic (chemoEH) free swimmer, discretised as an index-1 DAE F(t, y, y') = 0.
+"""The chemo-elastohydrodynamic (chemoEH) free swimmer, as an index-1 DAE F(t, y, y') = 0.
 
 Lab frame; head + flagellum + motors + resistive-force theory (MODEL.md, "chemoEH model"):
 
@@ -35,9 +35,9 @@ from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates
 
-__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "YP_BANDWIDTHS",
-           "pack_params", "residual", "algebraic_mask", "motor_mask", "offset", "unpack",
-           "initial_guess"]
+__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
+           "YP_BANDWIDTHS", "pack_params", "residual", "algebraic_mask", "motor_mask", "offset",
+           "unpack", "initial_guess"]
 
 #: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
 #: from the neighbouring nodes (γ, N, T) sit mid-block: half-bandwidths 9 inside, 12 at the head.

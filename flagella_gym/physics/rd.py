@@ -1,4 +1,4 @@
-"""The reaction-diffusion (RD) beat model in the head frame, discretised as an index-1 DAE F(t, y, y') = 0.
+"""The reaction-diffusion (RD) beat model in the head frame, as an index-1 DAE F(t, y, y') = 0.
 
     μa ζ n̄ γ_t = γ_ss − μ (γ − C s) + μa ñ − λ γ_t ,   0 < s ≤ 1
     n±_t      = η (1 − n±) − (1 − η) n± exp[f* (1 ± ζ γ_t)]
@@ -116,17 +116,19 @@ def motor_mask(points: int) -> np.ndarray:
 
 def shear_rate(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
                params: MotorParams) -> np.ndarray:
-    """γ_t from the moment balance for states of shape (..., m); same shape out."""
+    """γ_t from the moment balance for states of shape (..., m); same shape out (the
+    compiled :func:`shear_rate_into` per state: one formula for residual and analysis)."""
     m = gamma.shape[-1]
-    h = 1.0 / (m - 1)
-    s = np.linspace(0.0, 1.0, m)
-    gss = np.zeros_like(gamma)  # the base entry is unused (rate[0] = -γ0)
-    gss[..., 1:-1] = (gamma[..., 2:] - 2.0 * gamma[..., 1:-1] + gamma[..., :-2]) / h**2
-    gss[..., -1] = 2.0 * (gamma[..., -2] - gamma[..., -1] + h * params.curvature) / h**2
-    drive = gss - params.mu * (gamma - params.curvature * s) + params.mu_a * (n_minus - n_plus)
-    rate = drive / (params.mu_a * params.zeta * (n_plus + n_minus) + params.lam)
-    rate[..., 0] = -gamma[..., 0]
-    return rate
+    states = np.stack([gamma, n_plus, n_minus], axis=-1).reshape(-1, NV * m)
+    rates = np.empty((states.shape[0], m))
+    _shear_rates(states, pack_params(params, m), rates)
+    return rates.reshape(gamma.shape)
+
+
+@numba.njit(cache=True)
+def _shear_rates(states: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    for k in range(states.shape[0]):
+        shear_rate_into(states[k], p, out[k])
 
 
 def pack_state(gamma: np.ndarray, n_plus: np.ndarray, n_minus: np.ndarray,
