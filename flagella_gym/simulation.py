@@ -139,6 +139,7 @@ class Simulation:
         _check_params(model, params)
         self.model = model
         self.params = params
+        self._body = self._body_coefficients(params)
         self.options = options
         self._adapter = adapter(model)
         self._pose = np.array(pose, dtype=float)
@@ -191,7 +192,7 @@ class Simulation:
             return
         # Trapezoid rule on the pose.  The body-frame velocity depends on the shape only, so
         # each sub-step evaluates it once and the next sub-step reuses it.  (The batched
-        # driver, flagella_gym.numerics.batch, runs the same loop compiled, bit for bit.)
+        # driver, flagella_gym.numerics.batch_kernel, runs the same loop compiled, bit for bit.)
         if self._body_cache is None or self._body_cache[0] != self._solver.t:
             self._body_cache = (self._solver.t, self._body_velocity(self._solver.y))
         while self._solver.t < t - 1e-12:
@@ -203,7 +204,12 @@ class Simulation:
 
     def _body_velocity(self, y: np.ndarray) -> np.ndarray:
         """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0)."""
-        return body_velocity(y, self._solver.params, body_vector(self.params))
+        return body_velocity(y, self._solver.params, self._body)
+
+    def _body_coefficients(self, params: MotorParams) -> np.ndarray | None:
+        """The decoupled swimmer's drag coefficients for :func:`body_velocity` (once per
+        parameter set, not per 0.01 τ sub-step); None for the other models."""
+        return body_vector(params) if self.model == "decoupled" else None
 
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
@@ -216,6 +222,7 @@ class Simulation:
         self._solver.restart(self.t, y, yp, self._adapter.pack_params(params,
                                                                       self.options.points))
         self.params = params
+        self._body = self._body_coefficients(params)
         self._body_cache = None
 
     def _consistent(self, t: float, y: np.ndarray, yp: np.ndarray,

@@ -17,24 +17,14 @@ from typing import Sequence
 import numpy as np
 
 from .numerics import bdf_kernel as kernel
-from .numerics.batch_kernel import B_T, B_VALID, advance_stack
+from .numerics.batch_kernel import B_STEPS, B_T, B_VALID, BODY_STATE, advance_stack
 from .numerics.bdf import BDFSolver
 from .numerics.solver import SolverFailure
-from .physics.decoupled import body_vector
 from .physics.residuals import model_number
 
 __all__ = ["advance_all"]
 
 _STACKED = ("D", "fy", "fyp", "lu", "piv", "sc", "cnt")
-
-
-def _sub_steps(t_from: float, t_to: float, dt: float) -> int:
-    """Number of decoupled body sub-steps Simulation.advance takes from t_from to t_to."""
-    count = 0
-    while t_from < t_to - 1e-12:
-        t_from = min(t_to, t_from + dt)
-        count += 1
-    return count
 
 
 def _gather(sims: list) -> dict[str, np.ndarray]:
@@ -51,11 +41,11 @@ def _gather(sims: list) -> dict[str, np.ndarray]:
     g["yp_now"] = np.stack([s._yp for s in solvers])
     g["y_out"], g["yp_out"] = np.empty((k, n)), np.empty((k, n))
     g["pose"] = np.stack([sim._pose for sim in sims])
-    g["body"], g["body_state"] = np.zeros((k, 5)), np.zeros((k, 5))
+    g["body"], g["body_state"] = np.zeros((k, 5)), np.zeros((k, BODY_STATE))
     for i, (sim, solver) in enumerate(zip(sims, solvers)):
         g["body_state"][i, B_T] = solver.t
         if sim.model == "decoupled":
-            g["body"][i] = body_vector(sim.params)
+            g["body"][i] = sim._body
             cache = sim._body_cache
             if cache is not None and cache[0] == solver.t:
                 g["body_state"][i, 1:4] = cache[1]
@@ -75,7 +65,7 @@ def _scatter(sims: list, g: dict[str, np.ndarray], status: np.ndarray,
         solver.stats.wall_time_s += wall
         if g["decoupled"][i]:
             reached = float(g["body_state"][i, B_T])
-            solver.stats.outputs += _sub_steps(solver.t, reached, sim.body_dt)
+            solver.stats.outputs += int(g["body_state"][i, B_STEPS])
             solver._y[:], solver._yp[:] = g["y_now"][i], g["yp_now"][i]
             sim._pose[:] = g["pose"][i]
             sim._body_cache = (reached, g["body_state"][i, 1:4].copy())

@@ -19,10 +19,12 @@ import numpy as np
 from ..physics.decoupled import body_velocity, pose_step
 from . import bdf_kernel as kernel
 
-__all__ = ["advance_stack", "B_T", "B_VALID"]
+__all__ = ["advance_stack", "B_T", "B_VALID", "B_STEPS", "BODY_STATE"]
 
-# body_state: time of the cached velocity, (U_x, U_y, Ω) there, cache valid (1/0).
-B_T, B_VALID = 0, 4
+# body_state: time of the cached velocity, (U_x, U_y, Ω) there, cache valid (1/0), sub-steps
+# completed in this call (each is one output of the swimmer's solver).
+B_T, B_VALID, B_STEPS = 0, 4, 5
+BODY_STATE = 6
 
 
 @numba.njit(cache=True)
@@ -50,6 +52,7 @@ def _advance_decoupled(model, p, body, D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
         pose_step(pose, body_state[1:4], after, t_next - t_prev)
         body_state[1:4] = after
         body_state[B_T] = t_next
+        body_state[B_STEPS] += 1.0
         y_now[:] = y_out
         yp_now[:] = yp_out
     return kernel.OK
@@ -64,7 +67,7 @@ def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol,
     Shapes: P (k, n_params), body (k, 5), D (k, 8, n), fy/fyp (k, n, w), lu (k, n, w'),
     piv (k, n), sc (k, 9), cnt (k, 6), atol/y_now/yp_now/y_out/yp_out (k, n), rtol (k,),
     max_steps (k,),
-    pose (k, 3), body_state (k, 5), t_out (k,); algebraic, nonneg (n,) and bands (4,) shared.
+    pose (k, 3), body_state (k, BODY_STATE), t_out (k,); algebraic, nonneg (n,) and bands (4,) shared.
     For the others y_out, yp_out receive the state at t_out.
     """
     k = P.shape[0]

@@ -77,8 +77,8 @@ class BDFSolver(OutputState):
         #: Status of a kernel call made on this solver's arrays from outside (a batched
         #: driver); the next :meth:`advance` handles it as its own first kernel call would.
         self.pending_status = 0
-        self._y = np.empty(n)
-        self._yp = np.empty(n)
+        self._y, self._yp = np.empty(n), np.empty(n)
+        self._y_next, self._yp_next = np.empty(n), np.empty(n)   # kernel output buffers
         self.restart(t0, y0, yp0)
         self.stats.restarts = 0
 
@@ -213,8 +213,6 @@ class BDFSolver(OutputState):
         y = self._reset_history(t, y, yp)
         self._y[:] = y
         self._yp[:] = yp
-        self._y_next = np.empty_like(self._y)
-        self._yp_next = np.empty_like(self._y)
         self.t = float(t)
         self.stats.restarts += 1
 
