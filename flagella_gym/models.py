@@ -30,7 +30,6 @@ class ModelAdapter:
         name: model name.
         residual: compiled ``residual(t, y, yp, r, p)``.
         lband, uband: half-bandwidths of dF/dy + c dF/dy'.
-        yp_band: half-bandwidths of dF/dy' alone (used by the compiled BDF).
         pack_params: (params, points) -> parameter vector.
         algebraic_mask, motor_mask, shape_mask: points -> boolean masks over the unknowns.
         start: (params, points) -> state with the paper's perturbation (algebraic parts are
@@ -48,7 +47,6 @@ class ModelAdapter:
     shape_mask: Callable[[int], np.ndarray]
     start: Callable[[MotorParams, int], np.ndarray]
     fields: Callable[[np.ndarray, MotorParams, np.ndarray], dict[str, np.ndarray]]
-    yp_band: tuple[int, int]
 
     def atol(self, points: int, shape: float, motors: float, algebraic: float) -> np.ndarray:
         """Absolute tolerances per unknown (angles, bound fractions, algebraic forces)."""
@@ -75,13 +73,6 @@ def _rd_fields(states: np.ndarray, params: MotorParams, s: np.ndarray) -> dict[s
     return f
 
 
-def _chemoeh_shape_mask(points: int) -> np.ndarray:
-    mask = np.zeros(chemoeh.HEAD + chemoeh.NV * points, dtype=bool)
-    mask[:chemoeh.HEAD] = True
-    mask[chemoeh.HEAD:].reshape(points, chemoeh.NV)[:, chemoeh.G] = True
-    return mask
-
-
 def _chemoeh_fields(states: np.ndarray, params: SwimmerParams,
                     s: np.ndarray) -> dict[str, np.ndarray]:
     f = chemoeh.unpack(states)
@@ -92,12 +83,11 @@ def _chemoeh_fields(states: np.ndarray, params: SwimmerParams,
 
 
 RD = ModelAdapter("rd", rd.residual, rd.LOWER_BANDWIDTH, rd.UPPER_BANDWIDTH, rd.pack_params,
-                  rd.algebraic_mask, rd.motor_mask, _rd_shape_mask, _rd_start, _rd_fields,
-                  rd.YP_BANDWIDTHS)
+                  rd.algebraic_mask, rd.motor_mask, _rd_shape_mask, _rd_start, _rd_fields)
 CHEMOEH = ModelAdapter("chemoeh", chemoeh.residual, chemoeh.LOWER_BANDWIDTH,
                        chemoeh.UPPER_BANDWIDTH, chemoeh.pack_params, chemoeh.algebraic_mask,
-                       chemoeh.motor_mask, _chemoeh_shape_mask, chemoeh.paper_start,
-                       _chemoeh_fields, chemoeh.YP_BANDWIDTHS)
+                       chemoeh.motor_mask, chemoeh.shape_mask, chemoeh.paper_start,
+                       _chemoeh_fields)
 
 
 def adapter(model: str) -> ModelAdapter:

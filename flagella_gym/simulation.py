@@ -103,12 +103,11 @@ class Snapshot:
 def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
             y: np.ndarray, yp: np.ndarray) -> BDFSolver | DAESolver:
     points = options.points
-    extra = {"yp_band": model.yp_band} if options.integrator == "bdf" else {}
     return INTEGRATORS[options.integrator](
         model.residual, model.pack_params(params, points), t, y, yp, lband=model.lband,
         uband=model.uband, algebraic=model.algebraic_mask(points), rtol=options.rtol,
         atol=model.atol(points, options.atol_shape, options.atol_motors, options.atol_forces),
-        nonnegative=model.motor_mask(points), max_steps=options.max_steps, **extra)
+        nonnegative=model.motor_mask(points), max_steps=options.max_steps)
 
 
 def _check_params(model: str, params: MotorParams) -> None:
@@ -150,7 +149,7 @@ class Simulation:
             t = 0.0
             y = self._adapter.start(params, options.points)
             if model == "chemoeh":
-                y[0], y[1] = self._pose[0], self._pose[1]
+                y[chemoeh.X0], y[chemoeh.Y0] = self._pose[0], self._pose[1]
                 y[chemoeh.THETA0] = self._pose[2]
             y, yp = self._consistent(t, y, np.zeros_like(y), params)
         self._solver = _solver(self._adapter, params, options, t, y, yp)
@@ -172,7 +171,7 @@ class Simulation:
         """Base position and head angle (x0, y0, θ0), shape (3,)."""
         if self.model == "chemoeh":
             y = self._solver.y
-            return np.array([y[0], y[1], y[chemoeh.THETA0]])
+            return np.array([y[chemoeh.X0], y[chemoeh.Y0], y[chemoeh.THETA0]])
         return self._pose.copy()
 
     def fields(self) -> dict[str, np.ndarray]:

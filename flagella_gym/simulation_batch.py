@@ -90,11 +90,11 @@ def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
     """One stack of same-model, same-size BDF simulations; returns failure reasons."""
     first: BDFSolver = sims[0]._solver
     g = _gather(sims)
-    bands = np.array([first.lband, first.uband, *first.yp_band], dtype=np.int64)
+    bands = np.array([first.lband, first.uband], dtype=np.int64)
     start = _time.perf_counter()
     status = advance_stack(first._model, g["decoupled"], g["params"], g["body"], g["D"],
                            g["fy"], g["fyp"], g["lu"], g["piv"], g["sc"], g["cnt"], g["atol"],
-                           g["rtol"], first.algebraic, first.nonnegative, bands,
+                           g["rtol"], first.algebraic, first.nonnegative, bands, first.plan,
                            g["max_steps"], g["y_now"], g["yp_now"], g["y_out"], g["yp_out"],
                            g["pose"], g["body_state"], t_out, sims[0].body_dt)
     wall = (_time.perf_counter() - start) / len(sims)

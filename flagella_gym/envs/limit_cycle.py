@@ -29,7 +29,7 @@ from ..simulation import Simulation, Snapshot, SolverOptions
 
 __all__ = ["LimitCycle", "limit_cycle", "place", "cache_dir"]
 
-_FORMAT = 1  # bump when the stored layout or the way states are produced changes
+_FORMAT = 2  # bump when the stored layout or the way states are produced changes
 
 
 @dataclass(frozen=True)
@@ -105,11 +105,11 @@ def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
     if snapshot.model != "chemoeh":
         return dataclasses.replace(snapshot, pose=np.array([x, y, heading]))
     state, rate = snapshot.y.copy(), snapshot.yp.copy()
-    theta_slot = chemoeh.THETA0
-    turn = heading - state[theta_slot]
+    ix, iy, it = chemoeh.X0, chemoeh.Y0, chemoeh.THETA0
+    turn = heading - state[it]
     c, s = np.cos(turn), np.sin(turn)
-    state[0], state[1] = x, y
-    state[theta_slot] = heading
-    rate[0], rate[1] = c * rate[0] - s * rate[1], s * rate[0] + c * rate[1]
+    state[ix], state[iy] = x, y
+    state[it] = heading
+    rate[ix], rate[iy] = c * rate[ix] - s * rate[iy], s * rate[ix] + c * rate[iy]
     return dataclasses.replace(snapshot, y=state, yp=rate)
 

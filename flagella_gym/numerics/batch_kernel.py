@@ -29,7 +29,7 @@ BODY_STATE = 6
 
 @numba.njit(cache=True)
 def _advance_decoupled(model, p, body, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic,
-                       nonneg, bands, max_steps, y_now, yp_now, y_out, yp_out, pose,
+                       nonneg, bands, plan, max_steps, y_now, yp_now, y_out, yp_out, pose,
                        body_state, t_out, body_dt):
     """Sub-steps of ``body_dt`` to ``t_out``: BDF for the beat, trapezoid rule for the pose.
 
@@ -44,8 +44,8 @@ def _advance_decoupled(model, p, body, D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
         t_prev = body_state[B_T]
         t_next = min(t_out, t_prev + body_dt)
         status = kernel.advance(model, p, t_next, D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
-                                algebraic, nonneg, bands[0], bands[1], bands[2], bands[3],
-                                max_steps, y_out, yp_out)
+                                algebraic, nonneg, bands[0], bands[1], plan, max_steps,
+                                y_out, yp_out)
         if status != kernel.OK:
             return status
         after = body_velocity(y_out, p, body)
@@ -60,14 +60,15 @@ def _advance_decoupled(model, p, body, D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
 
 @numba.njit(cache=True, parallel=True)
 def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
-                  algebraic, nonneg, bands, max_steps, y_now, yp_now, y_out, yp_out, pose,
-                  body_state, t_out, body_dt):
+                  algebraic, nonneg, bands, plan, max_steps, y_now, yp_now, y_out, yp_out,
+                  pose, body_state, t_out, body_dt):
     """Advance swimmer i of the stack to ``t_out[i]``; returns the statuses (k,).
 
     Shapes: P (k, n_params), body (k, 5), D (k, 8, n), fy/fyp (k, n, w), lu (k, n, w'),
-    piv (k, n), sc (k, 9), cnt (k, 6), atol/y_now/yp_now/y_out/yp_out (k, n), rtol (k,),
+    piv (k, 3, n), sc (k, 9), cnt (k, 6), atol/y_now/yp_now/y_out/yp_out (k, n), rtol (k,),
     max_steps (k,),
-    pose (k, 3), body_state (k, BODY_STATE), t_out (k,); algebraic, nonneg (n,) and bands (4,) shared.
+    pose (k, 3), body_state (k, BODY_STATE), t_out (k,); algebraic, nonneg (n,), bands (2,)
+    and the Jacobian plan (2, 4n + 2) shared.
     For the others y_out, yp_out receive the state at t_out.
     """
     k = P.shape[0]
@@ -80,13 +81,14 @@ def advance_stack(model, decoupled, P, body, D, fy, fyp, lu, piv, sc, cnt, atol,
         if decoupled[i]:
             status[i] = _advance_decoupled(model, P[i], body[i], D[i], fy[i], fyp[i], lu[i],
                                            piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
-                                           nonneg, bands, max_steps[i], y_now[i], yp_now[i],
+                                           nonneg, bands, plan, max_steps[i], y_now[i],
+                                           yp_now[i],
                                            y_out[i], yp_out[i], pose_i, body_i, t_out[i],
                                            body_dt)
         else:
             status[i] = kernel.advance(model, P[i], t_out[i], D[i], fy[i], fyp[i], lu[i],
                                        piv[i], sc_i, cnt_i, atol[i], rtol[i], algebraic,
-                                       nonneg, bands[0], bands[1], bands[2], bands[3],
-                                       max_steps[i], y_out[i], yp_out[i])
+                                       nonneg, bands[0], bands[1], plan, max_steps[i],
+                                       y_out[i], yp_out[i])
         sc[i], cnt[i], pose[i], body_state[i] = sc_i, cnt_i, pose_i, body_i
     return status

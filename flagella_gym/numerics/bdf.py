@@ -29,6 +29,7 @@ from ..physics.residuals import model_number
 from . import bdf_kernel as kernel
 from .ida import DAESolver
 from .solver import OutputState, ResidualFn, SolverFailure, SolverStats
+from .sparsity import jacobian_plan
 
 __all__ = ["BDFSolver"]
 
@@ -45,9 +46,8 @@ class BDFSolver(OutputState):
     one of the package's model residuals (see :mod:`flagella_gym.physics.residuals`), parameter
     vector ``params``, consistent start (t0, y0 (n,), yp0 (n,)),
     half-bandwidths, algebraic mask (n,), rtol, atol (scalar or (n,)), the mask (n,) of
-    unknowns kept ≥ 0, and the steps allowed per :meth:`advance`; optionally ``yp_band``,
-    the half-bandwidths of ∂F/∂y' alone when narrower than (lband, uband) (fewer residual
-    calls per Jacobian).
+    unknowns kept ≥ 0, and the steps allowed per :meth:`advance`.  The Jacobian's column
+    groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`).
     """
 
     #: Simulated time (τ) integrated by IDA after a step-size collapse before BDF resumes.
@@ -56,14 +56,13 @@ class BDFSolver(OutputState):
     def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
-                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
-                 yp_band: tuple[int, int] | None = None):
+                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000):
         n = y0.shape[0]
         self.residual = residual
         self._model = model_number(residual)
         self.params = params
         self.lband, self.uband = int(lband), int(uband)
-        self.yp_band = (self.lband, self.uband) if yp_band is None else tuple(map(int, yp_band))
+        self.plan = jacobian_plan(self._model, params, n, self.lband, self.uband)
         self.algebraic = np.asarray(algebraic, dtype=bool)
         self.nonnegative = (np.zeros(n, dtype=bool) if nonnegative is None
                             else np.asarray(nonnegative, dtype=bool))
@@ -121,7 +120,7 @@ class BDFSolver(OutputState):
                 status, done = kernel.advance_outputs(
                     self._model, self.params, times[k:], a["D"], a["fy"], a["fyp"], a["lu"],
                     a["piv"], a["sc"], a["cnt"], self.atol, self.rtol, self.algebraic,
-                    self.nonnegative, self.lband, self.uband, *self.yp_band, self.max_steps,
+                    self.nonnegative, self.lband, self.uband, self.plan, self.max_steps,
                     Y[k:], YP[k:])
                 self.stats.wall_time_s += _time.perf_counter() - start
                 k += done
@@ -167,7 +166,7 @@ class BDFSolver(OutputState):
         return kernel.advance(self._model, self.params, t, a["D"], a["fy"], a["fyp"], a["lu"],
                               a["piv"], a["sc"], a["cnt"], self.atol, self.rtol,
                               self.algebraic, self.nonnegative, self.lband, self.uband,
-                              *self.yp_band, self.max_steps, self._y_next, self._yp_next)
+                              self.plan, self.max_steps, self._y_next, self._yp_next)
 
     def _open_ida_window(self) -> None:
         """Hand the next ``fallback_span`` τ, from the last accepted BDF step, to IDA.

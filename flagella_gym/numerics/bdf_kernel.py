@@ -13,7 +13,7 @@ contraction rate remembered across steps and reset when c changes; ρ > 0.9 dive
 failure handling (cuts by 4 after repeated failures, order 1 after the third, a Jacobian
 re-evaluated at the new step after a convergence failure) and the reuse of a factored matrix
 while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (difference
-quotients, one column group per band width), so a new c only refactors.  Algebraic unknowns
+quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic unknowns
 are excluded from the error test, as IDA's ``suppressalg``.
 
 All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it or
@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from ..physics.residuals import model_residual
-from .banded import band_factor, band_solve
+from .banded import band_factor, band_solve, pivots
 
 __all__ = ["MAX_ORDER", "new_state", "advance", "advance_outputs", "interpolate", "S_T", "S_H",
            "S_ORDER", "COUNTER_NAMES", "OK", "TOO_MANY_STEPS", "STEP_TOO_SMALL", "NON_FINITE",
@@ -70,7 +70,7 @@ def new_state(n: int, lband: int, uband: int) -> dict[str, np.ndarray]:
     width = lband + uband + 1
     return {"D": np.zeros((MAX_ORDER + 3, n)), "fy": np.zeros((n, width)),
             "fyp": np.zeros((n, width)), "lu": np.zeros((n, 2 * lband + uband + 1)),
-            "piv": np.zeros(n, dtype=np.int64), "sc": np.zeros(N_SCALARS),
+            "piv": pivots(n), "sc": np.zeros(N_SCALARS),
             "cnt": np.zeros(len(COUNTER_NAMES), dtype=np.int64)}
 
 
@@ -129,12 +129,12 @@ def _change_d(D: np.ndarray, order: int, factor: float, small: np.ndarray) -> No
 
 
 @numba.njit(cache=True)
-def _jacobian(model, p, t, y, yp, r0, h, scale, lband, uband, yp_lband, yp_uband, fy, fyp,
-              cnt, scratch):
+def _jacobian(model, p, t, y, yp, r0, h, scale, uband, plan, fy, fyp, cnt, scratch):
     """Difference-quotient band Jacobians ∂F/∂y (into fy) and ∂F/∂y' (into fyp) at (t, y, y'),
-    stored by column: ``fy[j, uband + i − j] = ∂F_i/∂y_j``.  Columns are perturbed in groups
-    that share no row (``lband + uband + 1`` groups for ∂F/∂y, fewer for the narrower ∂F/∂y').
-    ``scratch`` (4, n) holds the perturbed y, y', residual and increments."""
+    stored by column: ``fy[j, uband + i − j] = ∂F_i/∂y_j``.  Columns are perturbed in the
+    groups of ``plan`` (see :mod:`.sparsity`), one residual call per group; entries outside a
+    column's rows are never written (they stay zero).  ``scratch`` (4, n) holds the perturbed
+    y, y', residual and increments."""
     n = y.size
     yw, ypw, rw, inc = scratch[0], scratch[1], scratch[2], scratch[3]
     yw[:] = y
@@ -143,19 +143,22 @@ def _jacobian(model, p, t, y, yp, r0, h, scale, lband, uband, yp_lband, yp_uband
         inc[j] = max(SRUR * max(abs(y[j]), abs(h * yp[j])), scale[j])
     for half in range(2):
         out = fy if half == 0 else fyp
-        lo, up = (lband, uband) if half == 0 else (yp_lband, yp_uband)
-        width = lo + up + 1
-        for g in range(width):
-            for j in range(g, n, width):
+        groups = plan[half]
+        starts, cols = groups[1:], groups[n + 2:2 * n + 2]
+        first, last = groups[2 * n + 2:3 * n + 2], groups[3 * n + 2:4 * n + 2]
+        for g in range(groups[0]):
+            for q in range(starts[g], starts[g + 1]):
+                j = cols[q]
                 if half == 0:
                     yw[j] = y[j] + inc[j]
                 else:
                     ypw[j] = yp[j] + inc[j] / h
             model_residual(model, t, yw, ypw, rw, p)
             cnt[C_RES] += 1
-            for j in range(g, n, width):
+            for q in range(starts[g], starts[g + 1]):
+                j = cols[q]
                 step = inc[j] if half == 0 else inc[j] / h
-                for i in range(max(0, j - up), min(n, j + lo + 1)):
+                for i in range(first[j], last[j] + 1):
                     out[j, uband + i - j] = (rw[i] - r0[i]) / step
                 yw[j] = y[j]
                 ypw[j] = yp[j]
@@ -249,7 +252,7 @@ def _start(D, sc, atol, rtol, errmask, n_err, scale):
 
 @numba.njit(cache=True)
 def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, nonneg,
-          lband, uband, yp_lband, yp_uband, work, small):
+          lband, uband, plan, work, small):
     """One accepted BDF step (with as many rejected tries as it takes).  Returns a status.
     ``work`` (12, n) and ``small`` (4, 6, 6) are scratch."""
     n = D.shape[1]
@@ -290,8 +293,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
                     yp[i] = psi[i] / c
                 model_residual(model, t_new, y_pred, yp, r, p)
                 cnt[C_RES] += 1
-                _jacobian(model, p, t_new, y_pred, yp, r, c, scale, lband, uband, yp_lband,
-                          yp_uband, fy, fyp, cnt, work[8:12])
+                _jacobian(model, p, t_new, y_pred, yp, r, c, scale, uband, plan, fy, fyp, cnt,
+                          work[8:12])
                 sc[S_JAC] = 1.0
                 sc[S_LU_C] = 0.0
                 current_jac = True
@@ -405,7 +408,7 @@ def interpolate(D, sc, t_out, y_out, yp_out):
 
 @numba.njit(cache=True)
 def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic, nonneg,
-            lband, uband, yp_lband, yp_uband, max_steps, y_out, yp_out):
+            lband, uband, plan, max_steps, y_out, yp_out):
     """Step until the internal time passes ``t_out``; write y, y' there.  Returns a status.
 
     After a (re)start, D[0] = y and D[1] = y' with ``sc[S_START] = 1``; the first step size is
@@ -426,7 +429,7 @@ def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic
         if steps >= max_steps:
             return TOO_MANY_STEPS
         status = _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err,
-                       nonneg, lband, uband, yp_lband, yp_uband, work, small)
+                       nonneg, lband, uband, plan, work, small)
         if status != OK:
             return status
         steps += 1
@@ -441,7 +444,7 @@ def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic
 
 @numba.njit(cache=True)
 def advance_outputs(model, p, times, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic,
-                    nonneg, lband, uband, yp_lband, yp_uband, max_steps, Y, YP):
+                    nonneg, lband, uband, plan, max_steps, Y, YP):
     """:func:`advance` to each of ``times`` (k,) in turn, writing rows of Y, YP (k, n).
 
     Returns (status, outputs written); one call for a whole run saves a Python round trip
@@ -449,7 +452,7 @@ def advance_outputs(model, p, times, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, a
     """
     for k in range(times.size):
         status = advance(model, p, times[k], D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
-                         algebraic, nonneg, lband, uband, yp_lband, yp_uband, max_steps, Y[k],
+                         algebraic, nonneg, lband, uband, plan, max_steps, Y[k],
                          YP[k])
         if status != OK:
             return status, k

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from ..physics.residuals import model_number, model_residual
-from .banded import band_factor, band_solve
+from .banded import band_factor, band_solve, pivots
 from .solver import ResidualFn
 
 __all__ = ["consistent_state", "InconsistentState"]
@@ -53,7 +53,7 @@ def _newton(model, p, t, y, yp, algebraic, lband, uband, tol, max_iter):
     rw = np.empty(n)
     dz = np.empty(n)
     lu = np.zeros((n, 2 * lband + uband + 1))
-    piv = np.zeros(n, dtype=np.int64)
+    piv = pivots(n)
     _evaluate(model, p, t, z, y, yp, algebraic, r)
     scale = 1.0 + _max_abs(r)
     for _ in range(max_iter):

@@ -17,13 +17,23 @@ Banded layout.  The head couples to every node through θ0_t (in θ_t = γ_t + �
 ∫N ds; both are made local with two auxiliary algebraic unknowns per node: Ω_i, a copy of
 θ0_t passed along the flagellum (Ω_i = Ω_{i−1}), and I_i = ∫_{s_i}^1 N ds accumulated from the
 tip (trapezoid rule).  Per node the unknowns are ``(Ω, n+, N, γ, T, n−, I)`` (see ``FIELDS``);
-node 0 holds the head angle θ0 in the γ slot (γ(0) ≡ 0) and is preceded by the base position:
+node 0 holds the head angle θ0 in the γ slot (γ(0) ≡ 0) and is preceded by the base position.
+Read from the head, the unknowns are
 
-    y = [x0, y0, Ω_0, n+_0, N_0, θ0, T_0, n−_0, I_0, Ω_1, n+_1, …, I_{m−1}]   (7m + 2 unknowns)
+    [x0, y0, Ω_0, n+_0, N_0, θ0, T_0, n−_0, I_0, Ω_1, n+_1, …, I_{m−1}]   (7m + 2 unknowns)
 
-Residual rows use the same slots (row k + G holds node k's moment balance, k + FN its normal
-kinematics, k + FT its inextensibility), except the head block, whose nine equations are placed
-so that the two reaching node 2 (one-sided base derivatives) sit last; half-bandwidths (9, 12).
+and residual rows use the same slots (row k + G holds node k's moment balance, k + FN its
+normal kinematics, k + FT its inextensibility), except the head block, whose nine equations
+are placed so that the two reaching node 2 (one-sided base derivatives) sit last.
+
+Storage order: tip first.  ``y`` is that head-first vector reversed (``X0``, ``Y0``,
+``THETA0`` index it from the end), so the Newton matrix is factored from the tip, where
+N = T = 0 hold, towards the head.  Eliminated from the head instead, the internal-force
+rows make partial pivoting swap every node's N and T rows with the next node's, and the
+factors fill to the whole band (1.6× the work); from the tip, with the tip conditions scaled
+like the rows next to them, the diagonal pivots hold down to the head block (see
+:mod:`flagella_gym.numerics.banded`).  Half-bandwidths (12, 9): 12 below the diagonal at
+the head, 9 inside the flagellum.
 """
 
 from __future__ import annotations
@@ -35,9 +45,9 @@ from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates
 
-__all__ = ["NV", "HEAD", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
-           "YP_BANDWIDTHS", "pack_params", "residual", "algebraic_mask", "motor_mask", "offset",
-           "unpack", "initial_guess"]
+__all__ = ["NV", "HEAD", "X0", "Y0", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
+           "pack_params", "residual", "algebraic_mask", "motor_mask",
+           "shape_mask", "unpack", "initial_guess"]
 
 #: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
 #: from the neighbouring nodes (γ, N, T) sit mid-block: half-bandwidths 9 inside, 12 at the head.
@@ -45,20 +55,13 @@ FIELDS = ("omega_head", "n_plus", "N", "gamma", "T", "n_minus", "moment_integral
 NV = len(FIELDS)
 HEAD = 2  # x0, y0 precede node 0
 W, NP, FN, G, FT, NM, I = range(NV)
-LOWER_BANDWIDTH = 9
-UPPER_BANDWIDTH = 12
-#: Half-bandwidths of ∂F/∂y' alone: y' enters only within a node and the head block.
-YP_BANDWIDTHS = (8, 3)
-#: Index in y of the head angle θ0 (node 0's γ slot); x0, y0 are y[0], y[1].
-THETA0 = HEAD + G
+LOWER_BANDWIDTH = 12
+UPPER_BANDWIDTH = 9
+#: Indices in (tip-first) y of the base position x0, y0 and the head angle θ0 (node 0's γ slot).
+X0, Y0, THETA0 = -1, -2, -(HEAD + G) - 1
 
 (P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H, P_SP4, P_SPT, P_SPN,
  P_SPW, P_EPS) = range(14)
-
-
-def offset(i: int) -> int:
-    """Index of node i's first unknown."""
-    return HEAD + NV * i
 
 
 def pack_params(params: SwimmerParams, points: int) -> np.ndarray:
@@ -78,7 +81,15 @@ def _gamma(y: np.ndarray, i: int) -> float:
 
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
-    """Residual of the discretised chemoEH model, written into ``r`` (shape (7m + 2,))."""
+    """Residual of the discretised chemoEH model, written into ``r``; all of shape (7m + 2,),
+    tip first (see the module docstring)."""
+    _residual_head_first(t, y[::-1], yp[::-1], r[::-1], p)
+
+
+@numba.njit(cache=True)
+def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
+                         p: np.ndarray) -> None:
+    """:func:`residual` on the head-first views of its arrays."""
     mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
     lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
     sp4, sp_t, sp_n, sp_w, eps = p[P_SP4], p[P_SPT], p[P_SPN], p[P_SPW], p[P_EPS]
@@ -104,8 +115,10 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
         r[k + NM] = yp[k + NM] - dm
         r[k + W] = y[k + W] - y[k - NV + W]
         if tip:
-            r[k + FN] = n_c
-            r[k + FT] = t_c
+            # N = T = 0, scaled like the N_ss and T_ss rows of the node before, whose pivots
+            # they must not undercut (the factorisation starts here).
+            r[k + FN] = 2.0 * n_c / h2
+            r[k + FT] = 4.0 * t_c / h2
             r[k + I] = y[k + I]
             continue
         n_prev, n_next = y[k - NV + FN], y[k + NV + FN]
@@ -144,20 +157,27 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
     r[8] = sp4 * v_t - 2.0 * (ts0 - n0 * gs0)
 
 
+def _node_mask(points: int, slots: list[int], head: bool = False) -> np.ndarray:
+    """Boolean mask (7m + 2,), tip first, of the given per-node slots (and x0, y0)."""
+    mask = np.zeros(HEAD + NV * points, dtype=bool)
+    mask[:HEAD] = head
+    mask[HEAD:].reshape(points, NV)[:, slots] = True
+    return mask[::-1].copy()
+
+
 def algebraic_mask(points: int) -> np.ndarray:
     """Boolean mask (7m + 2,) of the algebraic unknowns N, T, Ω, I."""
-    mask = np.zeros(HEAD + NV * points, dtype=bool)
-    body = mask[HEAD:].reshape(points, NV)
-    body[:, [FN, FT, W, I]] = True
-    return mask
+    return _node_mask(points, [FN, FT, W, I])
 
 
 def motor_mask(points: int) -> np.ndarray:
     """Boolean mask of the bound fractions n± (kept non-negative by the solver)."""
-    mask = np.zeros(HEAD + NV * points, dtype=bool)
-    body = mask[HEAD:].reshape(points, NV)
-    body[:, [NP, NM]] = True
-    return mask
+    return _node_mask(points, [NP, NM])
+
+
+def shape_mask(points: int) -> np.ndarray:
+    """Boolean mask of the shape and position unknowns γ (θ0 at node 0), x0, y0."""
+    return _node_mask(points, [G], head=True)
 
 
 def unpack(y: np.ndarray) -> dict[str, np.ndarray]:
@@ -166,6 +186,7 @@ def unpack(y: np.ndarray) -> dict[str, np.ndarray]:
     Returns ``gamma`` (with γ_0 = 0), ``theta`` (lab-frame tangent angle), ``n_plus``,
     ``n_minus``, ``N``, ``T``, and ``x0``, ``y0``, ``theta0``, ``omega0`` (θ0_t) of shape (...).
     """
+    y = y[..., ::-1]            # head first
     body = y[..., HEAD:].reshape(y.shape[:-1] + (-1, NV))
     theta0 = body[..., 0, G]
     gamma = body[..., G].copy()
@@ -178,7 +199,8 @@ def unpack(y: np.ndarray) -> dict[str, np.ndarray]:
 def initial_guess(params: SwimmerParams, gamma: np.ndarray, n_plus: np.ndarray,
                   n_minus: np.ndarray, x0: float = 0.0, y0: float = 0.0,
                   theta0: float = 0.0) -> np.ndarray:
-    """State vector with the given differential fields and zero algebraic unknowns."""
+    """State vector (tip first) with the given differential fields and zero algebraic
+    unknowns."""
     m = gamma.shape[0]
     y = np.zeros(HEAD + NV * m)
     body = y[HEAD:].reshape(m, NV)
@@ -187,7 +209,7 @@ def initial_guess(params: SwimmerParams, gamma: np.ndarray, n_plus: np.ndarray,
     body[:, NP] = n_plus
     body[:, NM] = n_minus
     y[0], y[1] = x0, y0
-    return y
+    return y[::-1].copy()
 
 
 def paper_start(params: SwimmerParams, points: int) -> np.ndarray:

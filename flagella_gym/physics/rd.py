@@ -28,7 +28,7 @@ import numpy as np
 from ..parameters import MotorParams
 from .motors import equilibrium_bound_fraction, motor_rates, motor_rates_array
 
-__all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "YP_BANDWIDTHS", "pack_params",
+__all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
            "residual", "node_drive_drag", "shear_rate", "shear_rate_into", "pack_state",
            "initial_state", "algebraic_mask", "motor_mask", "unpack"]
 
@@ -37,8 +37,6 @@ FIELDS = ("gamma", "n_plus", "n_minus")
 NV = len(FIELDS)
 LOWER_BANDWIDTH = 5
 UPPER_BANDWIDTH = 3
-#: Half-bandwidths of ∂F/∂y' alone (the compiled BDF differentiates the two halves apart).
-YP_BANDWIDTHS = (0, 0)
 
 # Indices into the parameter vector read by the compiled residual.
 P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H = range(9)

@@ -1,0 +1,138 @@
+"""Which rows each unknown reaches, and the column groups of a difference-quotient Jacobian.
+
+A difference-quotient Jacobian perturbs several columns at once when no row sees two of them
+(Curtis, Powell & Reid 1974; scipy's ``group_columns`` does the same for ``solve_ivp``).  The
+declared half-bandwidths give ``lband + uband + 1`` groups; the rows an unknown actually
+reaches are fewer -- a bound fraction reaches its own node only, and y' enters each node's
+rows alone -- so the chemoEH Jacobian needs ~19 residual calls instead of 35.
+
+Each column's rows are summed up as one interval [first, last], found by perturbing every
+unknown at random states (all couplings switched on: zero parameters set to 1); columns whose
+intervals do not overlap share a group.  The plan is a flat int64 array per Jacobian
+(∂F/∂y, ∂F/∂y'), stacked as ``(2, 4 n + 2)``::
+
+    [g, start_0 … start_g, columns (n, grouped), first rows (n), last rows (n), padding]
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..physics.residuals import model_residual
+
+__all__ = ["row_ranges", "group_columns", "jacobian_plan", "plan_groups"]
+
+#: Random states probed; a dependence that vanishes by coincidence at one is seen at another.
+_PROBES = 3
+
+
+@numba.njit(cache=True)
+def _reached(model: int, p: np.ndarray, y: np.ndarray, yp: np.ndarray, wrt_yp: bool,
+             first: np.ndarray, last: np.ndarray) -> None:
+    """Widen [first[j], last[j]] to the rows whose residual changes when unknown j (of y, or
+    of y' if ``wrt_yp``) is perturbed at (y, y')."""
+    n = y.size
+    r0 = np.empty(n)
+    r = np.empty(n)
+    model_residual(model, 0.0, y, yp, r0, p)
+    for j in range(n):
+        x = yp if wrt_yp else y
+        keep = x[j]
+        x[j] = keep + 1e-6 * (1.0 + abs(keep))
+        model_residual(model, 0.0, y, yp, r, p)
+        x[j] = keep
+        for i in range(n):
+            if r[i] != r0[i]:
+                first[j] = min(first[j], i)
+                last[j] = max(last[j], i)
+
+
+def row_ranges(model: int, params: np.ndarray, n: int,
+               seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """First and last row reached by each unknown: two int64 arrays (2, n), for ∂F/∂y (row 0)
+    and ∂F/∂y' (row 1).  A column that reaches no row gets the empty interval [j, j − 1]."""
+    p = np.where(np.asarray(params, dtype=float) == 0.0, 1.0, params)
+    rng = np.random.default_rng(seed)
+    first = np.full((2, n), n, dtype=np.int64)
+    last = np.full((2, n), -1, dtype=np.int64)
+    for _ in range(_PROBES):
+        # Values of the size the unknowns take (bound fractions, angles, forces in [0.1, 0.9]),
+        # small differences between nodes so that no exponential rate overflows.
+        y = 0.5 + 0.01 * rng.standard_normal(n)
+        yp = 0.1 * rng.standard_normal(n)
+        for half in range(2):
+            _reached(model, p, y, yp, half == 1, first[half], last[half])
+    empty = last < 0
+    cols = np.broadcast_to(np.arange(n), (2, n))
+    first[empty], last[empty] = cols[empty], cols[empty] - 1
+    return first, last
+
+
+def group_columns(first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """Group index (n,) per column, columns in one group reaching disjoint row intervals.
+
+    Greedy by first row, which is optimal for intervals: as few groups as the most intervals
+    that share one row.
+    """
+    n = first.size
+    group = np.empty(n, dtype=np.int64)
+    ends: list[int] = []            # last row taken so far, per group
+    for j in np.argsort(first, kind="stable"):
+        for g, end in enumerate(ends):
+            if end < first[j]:
+                group[j], ends[g] = g, int(last[j])
+                break
+        else:
+            group[j] = len(ends)
+            ends.append(int(last[j]))
+    return group
+
+
+def _pack(first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    n = first.size
+    group = group_columns(first, last)
+    count = int(group.max()) + 1 if n else 0
+    order = np.argsort(group, kind="stable")
+    starts = np.searchsorted(group[order], np.arange(count + 1))
+    plan = np.zeros(4 * n + 2, dtype=np.int64)
+    plan[0] = count
+    plan[1:count + 2] = starts
+    plan[n + 2:2 * n + 2] = order
+    plan[2 * n + 2:3 * n + 2] = first
+    plan[3 * n + 2:4 * n + 2] = last
+    return plan
+
+
+_PLANS: dict[tuple, np.ndarray] = {}
+
+
+def _plan(model: int, params: np.ndarray, n: int, lband: int, uband: int) -> np.ndarray:
+    first, last = row_ranges(model, params, n)
+    cols = np.arange(n)
+    reached = last >= first
+    if np.any(reached & ((cols - first > uband) | (last - cols > lband))):
+        raise ValueError(f"model {model} reaches rows outside its declared half-bandwidths "
+                         f"({lband}, {uband})")
+    plan = np.stack([_pack(first[0], last[0]), _pack(first[1], last[1])])
+    plan.setflags(write=False)
+    return plan
+
+
+def jacobian_plan(model: int, params: np.ndarray, n: int, lband: int, uband: int) -> np.ndarray:
+    """The column groups of ∂F/∂y and ∂F/∂y' for model ``model`` with n unknowns, as the
+    (2, 4n + 2) plan of the module docstring.
+
+    Probed with every coupling on (zero parameters set to 1), so one plan per model and size
+    serves any parameters; cached.  Grouping does not change a single bit of the Jacobian: a
+    row is computed alike whatever happens to the unknowns it does not read.
+    """
+    key = (model, n, lband, uband)
+    if key not in _PLANS:
+        _PLANS[key] = _plan(model, np.asarray(params, dtype=float), n, lband, uband)
+    return _PLANS[key]
+
+
+def plan_groups(plan: np.ndarray) -> int:
+    """Residual calls a plan's Jacobian takes (groups of ∂F/∂y plus of ∂F/∂y')."""
+    return int(plan[0, 0] + plan[1, 0])
