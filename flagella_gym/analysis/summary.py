@@ -9,7 +9,7 @@ import xarray as xr
 
 from .modes import FundamentalMode, fundamental_mode, phase_drop, tip_amplitude, wave_direction
 
-__all__ = ["limit_cycle", "summarize"]
+__all__ = ["limit_cycle", "mode_of", "summarize", "summarize_with_mode"]
 
 
 def limit_cycle(ds: xr.Dataset, variable: str = "gamma", discard: float = 0.5) -> xr.DataArray:
@@ -31,6 +31,14 @@ def summarize(ds: xr.Dataset, discard: float = 0.5) -> dict:
     Frequencies are per τ.  The analysis window is the run after its first ``discard``
     fraction; a failed or too short run reports NaN measures.
     """
+    return summarize_with_mode(ds, discard)[0]
+
+
+def summarize_with_mode(ds: xr.Dataset,
+                        discard: float = 0.5) -> tuple[dict, FundamentalMode | None]:
+    """:func:`summarize` and the fundamental mode it measured (None without a beat), for
+    callers that store the mode too (the mode's FFT is most of a summary's cost)."""
+    fm = None
     out: dict = {"model": ds.attrs.get("model", ""), "status": ds.attrs.get("status", ""),
                  "t_end_reached": float(ds["time"].values[-1])}
     if ds.attrs.get("failure_reason"):
@@ -51,7 +59,7 @@ def summarize(ds: xr.Dataset, discard: float = 0.5) -> dict:
     out["wall_time_s"] = float(ds.attrs.get("wall_time_s", math.nan))
     out["solver"] = {k[len("solver_"):]: _plain(v) for k, v in ds.attrs.items()
                      if k.startswith("solver_")}
-    return out
+    return out, fm
 
 
 def _plain(value):

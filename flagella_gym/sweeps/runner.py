@@ -28,16 +28,17 @@ def simulate_run(run: Run):
                     save_every=run.save_every)
 
 
-def _measures(ds) -> dict[str, Any]:
-    from ..analysis import summarize
+def _measures(ds) -> tuple[dict[str, Any], Any]:
+    """The run's measures and its fundamental mode (None without a beat)."""
+    from ..analysis.summary import summarize_with_mode
     from ..analysis.swimming import swimming_measures
-    summary = summarize(ds)
+    summary, fm = summarize_with_mode(ds)
     keep = ("beat_frequency", "angular_frequency", "period", "tip_amplitude",
             "wave_direction", "phase_drop", "n_plus_range", "n_minus_range")
     out = {k: summary.get(k) for k in keep}
     if "theta" in ds and ds.attrs["status"] == "completed":
         out["swimming"] = swimming_measures(ds)
-    return out
+    return out, fm
 
 
 def execute(run: Run, store_path: str) -> dict[str, Any]:
@@ -51,9 +52,9 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
         record["status"] = ds.attrs["status"]
         record["failure_reason"] = ds.attrs.get("failure_reason", "")
         record["t_reached"] = float(ds["time"].values[-1])
-        record["measures"] = _measures(ds)
+        record["measures"], fm = _measures(ds)
         record["solver_steps"] = int(ds.attrs.get("solver_steps", -1))
-        _write_outputs(store, run, ds)
+        _write_outputs(store, run, ds, fm)
     except Exception as exc:  # a record says why; the sweep goes on
         record["status"] = "failed"
         record["failure_reason"] = f"{type(exc).__name__}: {exc}"
@@ -62,16 +63,11 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
     return record
 
 
-def _write_outputs(store: SweepStore, run: Run, ds) -> None:
-    from ..analysis.summary import mode_of
+def _write_outputs(store: SweepStore, run: Run, ds, fm) -> None:
+    """The run's arrays (if asked for) and its fundamental mode ``fm`` (if it beats)."""
     if run.output == "arrays":
         from ..results import save
         atomic_write(store.file("arrays", run.run_id), lambda tmp: save(ds, tmp))
-    if ds.attrs["status"] == "completed":
-        try:
-            fm = mode_of(ds)
-        except ValueError:
-            return  # no beat (below onset): measures are NaN, no mode file
-        if math.isfinite(fm.omega):
-            store.write_mode(run.run_id, ds["s"].values, np.asarray(fm.mode),
-                             np.asarray(fm.mean), fm.omega)
+    if ds.attrs["status"] == "completed" and fm is not None and math.isfinite(fm.omega):
+        store.write_mode(run.run_id, ds["s"].values, np.asarray(fm.mode),
+                         np.asarray(fm.mean), fm.omega)
