@@ -13,7 +13,7 @@ Where the step size collapses to the time resolution -- a motor team detaching a
 (``fallback_span`` τ from its last accepted step) to SUNDIALS IDA, which resolves such events,
 and resumes after it.  So the compiled path is as robust as IDA;
 ``statistics()["ida_fallbacks"]`` counts the hand-overs (at the bull-sperm set about one per
-2.5 τ for the RD model, one per 0.3 τ for chemoEH).
+2.5 τ, RD and chemoEH alike; at the grid's costliest corners one per 0.08 τ).
 
 The integrator's state is plain numpy arrays (``arrays``), so many solvers can be stacked and
 advanced in one compiled call (:mod:`flagella_gym.simulation_batch`).
