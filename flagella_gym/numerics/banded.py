@@ -15,9 +15,9 @@ interchanges fills every later column, and the solve then does ~1.7× the work. 
 direct solvers do (the threshold u = 0.01 is HSL MA48's default), the diagonal is kept as the
 pivot unless it is below ``PIVOT_THRESHOLD`` times the largest entry below it; the growth of
 the factors stays bounded by (1 + 1/u) per step.  ``piv[1, j]`` records the first row of
-column j of U that the interchanges filled, ``piv[2, j]`` the last nonzero row of column j of
-L (a band declared for the worst rows is narrower elsewhere), so neither the elimination nor
-the solve runs over known zeros.
+column j of U (above j − ku only where interchanges filled it), ``piv[2, j]`` how far below
+the diagonal column j of L reaches (a band declared for the worst rows is narrower
+elsewhere), so neither the elimination nor the solve runs over known zeros.
 """
 
 from __future__ import annotations
@@ -38,9 +38,9 @@ PIVOT_THRESHOLD = 0.01
 
 @numba.njit(cache=True)
 def pivots(n: int) -> np.ndarray:
-    """Pivot record for an n × n factorisation: int64 (3, n), the row interchanges, each
-    column's first row in U and its last row in L, relative to the diagonal (written by
-    :func:`band_factor`)."""
+    """Pivot record for an n × n factorisation, int64 (3, n), written by :func:`band_factor`:
+    the row interchanges, the first row of each column of U, and how many rows below the
+    diagonal each column of L reaches."""
     return np.zeros((3, n), dtype=np.int64)
 
 
