@@ -4,7 +4,7 @@ A difference-quotient Jacobian perturbs several columns at once when no row sees
 (Curtis, Powell & Reid 1974; scipy's ``group_columns`` does the same for ``solve_ivp``).  The
 declared half-bandwidths give ``lband + uband + 1`` groups; the rows an unknown actually
 reaches are fewer -- a bound fraction reaches its own node only, and y' enters each node's
-rows alone -- so the chemoEH Jacobian needs ~19 residual calls instead of 35.
+rows alone -- so a chemoEH Jacobian takes 17 residual calls instead of 34 (RD: 6, not 9).
 
 Each column's rows are summed up as one interval [first, last], found by perturbing every
 unknown at random states (all couplings switched on: zero parameters set to 1); columns whose
