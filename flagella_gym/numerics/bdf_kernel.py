@@ -13,8 +13,8 @@ contraction rate remembered across steps and reset when c changes; ρ > 0.9 dive
 failure handling (cuts by 4 after repeated failures, order 1 after the third, a Jacobian
 re-evaluated at the new step after a convergence failure) and the reuse of a factored matrix
 while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (difference
-quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic unknowns
-are excluded from the error test, as IDA's ``suppressalg``.
+quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic
+unknowns are excluded from the error test, as IDA's ``suppressalg``.
 
 All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it or
 stack it for many swimmers (:mod:`.batch_kernel`).  Scalars are kept in ``sc`` (indices
