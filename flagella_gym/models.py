@@ -35,6 +35,7 @@ class ModelAdapter:
         start: (params, points) -> state with the paper's perturbation (algebraic parts are
             guesses; the driver makes the state consistent).
         fields: (states (n, N), params, s) -> named arrays on (time, s) and (time,).
+        generic: parameters with every coupling on, for :meth:`structure_params`.
     """
 
     name: str
@@ -47,6 +48,13 @@ class ModelAdapter:
     shape_mask: Callable[[int], np.ndarray]
     start: Callable[[MotorParams, int], np.ndarray]
     fields: Callable[[np.ndarray, MotorParams, np.ndarray], dict[str, np.ndarray]]
+    generic: MotorParams
+
+    def structure_params(self, points: int) -> np.ndarray:
+        """Parameter vector at which the residual's sparsity is probed: every coupling on and
+        every term of order one (at a strongly driven state a motor rate e^{f*(1 ± ζV)}
+        underflows, and the unknowns it couples become invisible to a probe)."""
+        return self.pack_params(self.generic, points)
 
     def atol(self, points: int, shape: float, motors: float, algebraic: float) -> np.ndarray:
         """Absolute tolerances per unknown (angles, bound fractions, algebraic forces)."""
@@ -82,12 +90,17 @@ def _chemoeh_fields(states: np.ndarray, params: SwimmerParams,
     return f
 
 
+#: Every coupling on (motors, internal viscosity, curvature, sliding feedback), terms of order one.
+_GENERIC = dict(mu=1.0, mu_a=1.0, eta=0.5, zeta=0.5, f_star=1.0, lam=1.0, curvature=0.1,
+                feedback=True)
+
 RD = ModelAdapter("rd", rd.residual, rd.LOWER_BANDWIDTH, rd.UPPER_BANDWIDTH, rd.pack_params,
-                  rd.algebraic_mask, rd.motor_mask, _rd_shape_mask, _rd_start, _rd_fields)
+                  rd.algebraic_mask, rd.motor_mask, _rd_shape_mask, _rd_start, _rd_fields,
+                  MotorParams(**_GENERIC))
 CHEMOEH = ModelAdapter("chemoeh", chemoeh.residual, chemoeh.LOWER_BANDWIDTH,
                        chemoeh.UPPER_BANDWIDTH, chemoeh.pack_params, chemoeh.algebraic_mask,
                        chemoeh.motor_mask, chemoeh.shape_mask, chemoeh.paper_start,
-                       _chemoeh_fields)
+                       _chemoeh_fields, SwimmerParams(**_GENERIC, sp=1.0))
 
 
 def adapter(model: str) -> ModelAdapter:

@@ -103,11 +103,13 @@ class Snapshot:
 def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
             y: np.ndarray, yp: np.ndarray) -> BDFSolver | DAESolver:
     points = options.points
+    extra = ({"structure_params": model.structure_params(points)}
+             if options.integrator == "bdf" else {})
     return INTEGRATORS[options.integrator](
         model.residual, model.pack_params(params, points), t, y, yp, lband=model.lband,
         uband=model.uband, algebraic=model.algebraic_mask(points), rtol=options.rtol,
         atol=model.atol(points, options.atol_shape, options.atol_motors, options.atol_forces),
-        nonnegative=model.motor_mask(points), max_steps=options.max_steps)
+        nonnegative=model.motor_mask(points), max_steps=options.max_steps, **extra)
 
 
 def _check_params(model: str, params: MotorParams) -> None:

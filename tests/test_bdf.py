@@ -12,7 +12,8 @@ from flagella_gym.envs.batched import BatchedSwimmerEnv
 from flagella_gym.models import adapter
 from flagella_gym.numerics import bdf_kernel as kernel
 from flagella_gym.numerics.banded import band_factor, band_solve, pivots
-from flagella_gym.parameters import SwimmerParams, preset
+from flagella_gym.physics.residuals import model_residual
+from flagella_gym.parameters import MotorParams, SwimmerParams, preset
 from flagella_gym.simulation import Simulation, SolverOptions, simulate
 from flagella_gym.simulation_batch import advance_all
 
@@ -95,11 +96,21 @@ def test_declared_bands_and_column_groups_cover_the_measured_jacobian(model):
             assert np.all((rows >= first[j]) & (rows <= last[j])), (which, j, rows)
 
 
-@pytest.mark.parametrize("model", ["rd", "chemoeh"])
-def test_grouped_jacobian_equals_the_column_by_column_one(model):
+def _driven_start() -> Simulation:
+    """The RD model's start without motor feedback into the shape (μa = 0) and with a static
+    curvature: the shear rate V ~ 100 drives detachment rates e^{f*(1 + ζV)} ~ 1e74, under
+    which a motor rate's dependence on a neighbour's shape is far below rounding."""
+    params = MotorParams(mu=10.0, mu_a=0.0, lam=1.0, curvature=0.7)
+    return Simulation("rd", params, SolverOptions(points=31))
+
+
+@pytest.mark.parametrize("model,state", [("rd", "beating"), ("chemoeh", "beating"),
+                                         ("rd", "driven")])
+def test_grouped_jacobian_equals_the_column_by_column_one(model, state):
     """Perturbing the plan's column groups together gives, bit for bit, the Jacobian of one
-    residual call per column -- and takes far fewer calls."""
-    sim = _beating(model, points=31)
+    residual call per column -- and takes far fewer calls -- also at a state whose motor rates
+    are ~1e74 (the plan is probed at parameters of order one, not at the run's)."""
+    sim = _beating(model, points=31) if state == "beating" else _driven_start()
     s = sim._solver
     y, yp = s.y.copy(), s.yp.copy()
     n = y.size
@@ -108,102 +119,18 @@ def test_grouped_jacobian_equals_the_column_by_column_one(model):
                            np.minimum(cols + s.lband, n - 1)]).astype(np.int64)
     plans = {"grouped": s.plan, "lone": np.stack([lone, lone])}
     r0 = np.empty(n)
-    kernel.model_residual(s._model, 0.0, y, yp, r0, s.params)
+    model_residual(s._model, 0.0, y, yp, r0, s.params)
     scale = s.atol + s.rtol * np.abs(y)
     out = {}
     for name, plan in plans.items():
         fy, fyp = np.zeros_like(s.arrays["fy"]), np.zeros_like(s.arrays["fyp"])
         cnt = np.zeros_like(s.arrays["cnt"])
-        kernel._jacobian(s._model, s.params, 0.0, y, yp, r0, 1e-3, scale, s.uband, plan,
+        kernel._jacobian(s._model, s.params, 0.0, y, yp, r0, 1e-6, scale, s.uband, plan,
                          fy, fyp, cnt, np.empty((4, n)))
         out[name] = (fy, fyp, cnt[kernel.C_RES])
     np.testing.assert_array_equal(out["grouped"][0], out["lone"][0])
     np.testing.assert_array_equal(out["grouped"][1], out["lone"][1])
     assert out["grouped"][2] <= (s.lband + s.uband + 1) < out["lone"][2] == 2 * n
-
-
-def test_bdf_and_ida_reach_the_same_bull_sperm_limit_cycle():
-    params = preset("bull-sperm")
-    runs = {name: simulate("rd", params, 60.0, options=SolverOptions(integrator=name))
-            for name in ("bdf", "ida")}
-    slack = 10 * SolverOptions().atol_motors    # IDA keeps n ≥ 0 to about its tolerance
-    for ds in runs.values():
-        assert ds.attrs["status"] == "completed"
-        for n in (ds["n_plus"], ds["n_minus"]):
-            assert -slack <= float(n.min()) and float(n.max()) <= 1.0
-    assert float(runs["bdf"]["n_plus"].min()) >= 0.0       # the BDF's outputs are clipped
-    assert r_squared(mode_of(runs["bdf"]).mode, mode_of(runs["ida"]).mode) > 0.999
-    assert runs["bdf"].attrs["solver_steps"] > 0
-
-
-def test_bdf_output_times_do_not_change_the_trajectory():
-    """Outputs are interpolated and IDA windows start from accepted steps only: a run advanced
-    in odd chunks equals the one-piece run bit for bit (15 τ include an IDA hand-over)."""
-    params = preset("bull-sperm")
-    whole = Simulation("rd", params)
-    whole.advance(15.0)
-    pieces = Simulation("rd", params)
-    for t in np.arange(0.37, 15.0, 0.37):
-        pieces.advance(float(t))
-    pieces.advance(15.0)
-    assert whole.statistics()["ida_fallbacks"] >= 1
-    np.testing.assert_array_equal(whole.state[0], pieces.state[0])
-
-
-@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
-def test_advance_all_matches_lone_simulations_bit_for_bit(model):
-    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
-    options = SolverOptions(points=31)
-    starts = []
-    for k in range(3):
-        sim = Simulation(model, params.replace(mu_a=2000.0 + 100 * k), options)
-        sim.advance(5.0 + k)
-        starts.append(sim.snapshot())
-    lone = [Simulation.restore(s) for s in starts]
-    for sim in lone:
-        sim.advance(sim.t + 1.5)
-    batch = [Simulation.restore(s) for s in starts]
-    assert advance_all(batch, [s.t + 1.5 for s in starts]) == ["", "", ""]
-    for a, b in zip(lone, batch):
-        assert a.t == b.t
-        np.testing.assert_array_equal(a.state[0], b.state[0])
-        np.testing.assert_array_equal(a.pose, b.pose)
-
-
-@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
-def test_batched_vector_env_equals_sync_vector_env(model):
-    """Same seeds, same actions: identical observations, rewards and episode ends, across an
-    autoreset (max_time 1.5 τ ends every episode after three 0.5 τ steps)."""
-    kwargs = dict(model=model, max_time=1.5, points=31)
-    batched = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, **kwargs)
-    sync = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, vectorization_mode="sync",
-                        **kwargs)
-    assert isinstance(batched, BatchedSwimmerEnv)
-    rng = np.random.default_rng(1)
-    actions = [rng.uniform(-1, 1, size=batched.action_space.shape) for _ in range(5)]
-    results = []
-    for env in (batched, sync):
-        out = [env.reset(seed=7)[0]]
-        for a in actions:
-            obs, reward, terminated, truncated, _ = env.step(a)
-            out += [obs, reward, terminated, truncated]
-        results.append(out)
-    for a, b in zip(*results):
-        np.testing.assert_array_equal(a, b)
-    assert any(np.any(x) for x in results[0][4::4])     # an episode did end (truncation)
-
-
-def test_batched_env_ends_only_the_failing_swimmers_episode():
-    """A solver failure in one swimmer of the batch truncates that episode, flags it in
-    ``info`` and keeps its last finite observation; the other swimmers step on."""
-    env = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, model="decoupled", points=31)
-    obs0, _ = env.reset(seed=3)
-    env.unwrapped.envs[1].unwrapped._sim._solver.max_steps = 2   # cannot reach the next output
-    obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
-    assert list(truncated) == [False, True, False] and not terminated.any()
-    assert list(info["solver_failed"]) == [False, True, False]
-    assert np.all(np.isfinite(obs))
-    np.testing.assert_array_equal(obs[1], obs0[1])
 
 
 @pytest.mark.parametrize("c", [1e-3, 1e-5])

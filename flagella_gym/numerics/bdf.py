@@ -47,7 +47,9 @@ class BDFSolver(OutputState):
     vector ``params``, consistent start (t0, y0 (n,), yp0 (n,)),
     half-bandwidths, algebraic mask (n,), rtol, atol (scalar or (n,)), the mask (n,) of
     unknowns kept ≥ 0, and the steps allowed per :meth:`advance`.  The Jacobian's column
-    groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`).
+    groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`), probed at
+    ``structure_params`` (default ``params``; pass a set with every coupling on, see
+    :meth:`flagella_gym.models.ModelAdapter.structure_params`).
     """
 
     #: Simulated time (τ) integrated by IDA after a step-size collapse before BDF resumes.
@@ -56,13 +58,15 @@ class BDFSolver(OutputState):
     def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
-                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000):
+                 nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
+                 structure_params: np.ndarray | None = None):
         n = y0.shape[0]
         self.residual = residual
         self._model = model_number(residual)
         self.params = params
         self.lband, self.uband = int(lband), int(uband)
-        self.plan = jacobian_plan(self._model, params, n, self.lband, self.uband)
+        self.plan = jacobian_plan(self._model, params if structure_params is None
+                                  else structure_params, n, self.lband, self.uband)
         self.algebraic = np.asarray(algebraic, dtype=bool)
         self.nonnegative = (np.zeros(n, dtype=bool) if nonnegative is None
                             else np.asarray(nonnegative, dtype=bool))

@@ -43,6 +43,9 @@ NEWTON_TOL = 0.33   # IDA's epsNewt, in units of the error tolerance
 RATE_MAX = 0.9
 LU_RATIO_MIN, LU_RATIO_MAX = 0.6, 1.67
 FIRST_STEP_MAX = 1e-3     # τ
+#: Floor on the smallest step, τ: near t = 0 the time resolution is subnormal, and a step that
+#: underflows to 0 would leave no derivative to hand over (y' = D[1]/h).
+MIN_STEP = 1e-300
 SRUR = math.sqrt(np.finfo(float).eps)
 
 _KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
@@ -261,7 +264,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
     t = sc[S_T]
     order = int(sc[S_ORDER])
     h = sc[S_H]
-    min_step = 2.0 * abs(np.nextafter(t, np.inf) - t)
+    min_step = max(2.0 * abs(np.nextafter(t, np.inf) - t), MIN_STEP)
     if h < min_step:
         _change_d(D, order, min_step / h, small)
         h = min_step

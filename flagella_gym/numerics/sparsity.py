@@ -7,7 +7,7 @@ reaches are fewer -- a bound fraction reaches its own node only, and y' enters e
 rows alone -- so a chemoEH Jacobian takes 17 residual calls instead of 34 (RD: 6, not 9).
 
 Each column's rows are summed up as one interval [first, last], found by perturbing every
-unknown at random states (all couplings switched on: zero parameters set to 1); columns whose
+unknown at random near-uniform states, at parameters with every coupling on; columns whose
 intervals do not overlap share a group.  The plan is a flat int64 array per Jacobian
 (∂F/∂y, ∂F/∂y'), stacked as ``(2, 4 n + 2)``::
 
@@ -51,18 +51,27 @@ def _reached(model: int, p: np.ndarray, y: np.ndarray, yp: np.ndarray, wrt_yp: b
 def row_ranges(model: int, params: np.ndarray, n: int,
                seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """First and last row reached by each unknown: two int64 arrays (2, n), for ∂F/∂y (row 0)
-    and ∂F/∂y' (row 1).  A column that reaches no row gets the empty interval [j, j − 1]."""
-    p = np.where(np.asarray(params, dtype=float) == 0.0, 1.0, params)
+    and ∂F/∂y' (row 1).  A column that reaches no row gets the empty interval [j, j − 1].
+
+    Probed at ``params`` and at random states close to uniform (every difference between
+    nodes small), so that with parameters of order one every term is of order one: a
+    dependence through a term far below its row's size is lost in rounding.
+    """
     rng = np.random.default_rng(seed)
     first = np.full((2, n), n, dtype=np.int64)
     last = np.full((2, n), -1, dtype=np.int64)
     for _ in range(_PROBES):
-        # Values of the size the unknowns take (bound fractions, angles, forces in [0.1, 0.9]),
-        # small differences between nodes so that no exponential rate overflows.
-        y = 0.5 + 0.01 * rng.standard_normal(n)
+        # Near uniform and near zero: the first shear angle next to γ(0) ≡ 0 must not drive
+        # one motor team's rate to e^{±100} either.
+        y = 0.01 + 1e-4 * rng.standard_normal(n)
         yp = 0.1 * rng.standard_normal(n)
+        r = np.empty(n)
+        model_residual(model, 0.0, y, yp, r, params)
+        if not np.all(np.isfinite(r)):
+            raise ValueError("the residual is not finite at the structure probe's state; "
+                             "probe with parameters of order one")
         for half in range(2):
-            _reached(model, p, y, yp, half == 1, first[half], last[half])
+            _reached(model, params, y, yp, half == 1, first[half], last[half])
     empty = last < 0
     cols = np.broadcast_to(np.arange(n), (2, n))
     first[empty], last[empty] = cols[empty], cols[empty] - 1
@@ -121,15 +130,15 @@ def _plan(model: int, params: np.ndarray, n: int, lband: int, uband: int) -> np.
 
 def jacobian_plan(model: int, params: np.ndarray, n: int, lband: int, uband: int) -> np.ndarray:
     """The column groups of ∂F/∂y and ∂F/∂y' for model ``model`` with n unknowns, as the
-    (2, 4n + 2) plan of the module docstring.
-
-    Probed with every coupling on (zero parameters set to 1), so one plan per model and size
-    serves any parameters; cached.  Grouping does not change a single bit of the Jacobian: a
-    row is computed alike whatever happens to the unknowns it does not read.
+    (2, 4n + 2) plan of the module docstring, probed at ``params`` (see :func:`row_ranges`;
+    the simulation driver passes a set with every coupling on, so one plan per model and
+    size serves every run); cached.  Grouping does not change a single bit of the Jacobian:
+    a row is computed alike whatever happens to the unknowns it does not read.
     """
-    key = (model, n, lband, uband)
+    params = np.asarray(params, dtype=float)
+    key = (model, n, lband, uband, params.tobytes())
     if key not in _PLANS:
-        _PLANS[key] = _plan(model, np.asarray(params, dtype=float), n, lband, uband)
+        _PLANS[key] = _plan(model, params, n, lband, uband)
     return _PLANS[key]
 
 
