@@ -105,12 +105,18 @@ def _driven_start() -> Simulation:
 
 
 @pytest.mark.parametrize("model,state", [("rd", "beating"), ("chemoeh", "beating"),
-                                         ("rd", "driven")])
+                                         ("rd", "driven"), ("chemoeh", "start")])
 def test_grouped_jacobian_equals_the_column_by_column_one(model, state):
     """Perturbing the plan's column groups together gives, bit for bit, the Jacobian of one
     residual call per column -- and takes far fewer calls -- also at a state whose motor rates
-    are ~1e74 (the plan is probed at parameters of order one, not at the run's)."""
-    sim = _beating(model, points=31) if state == "beating" else _driven_start()
+    are ~1e74, and at the paper's start on 101 points (where γ_1 next to γ(0) ≡ 0 drives the
+    first node hard: a probe at one state size missed an entry there)."""
+    if state == "beating":
+        sim = _beating(model, points=31)
+    elif state == "driven":
+        sim = _driven_start()
+    else:
+        sim = Simulation(model, SwimmerParams(**preset("bull-sperm").as_dict()))
     s = sim._solver
     y, yp = s.y.copy(), s.yp.copy()
     n = y.size

@@ -7,8 +7,8 @@ reaches are fewer -- a bound fraction reaches its own node only, and y' enters e
 rows alone -- so a chemoEH Jacobian takes 17 residual calls instead of 34 (RD: 6, not 9).
 
 Each column's rows are summed up as one interval [first, last], found by perturbing every
-unknown at random near-uniform states, at parameters with every coupling on; columns whose
-intervals do not overlap share a group.  The plan is a flat int64 array per Jacobian
+unknown at random near-uniform states of several sizes, at parameters with every coupling on;
+columns whose intervals do not overlap share a group.  The plan is a flat int64 array per Jacobian
 (∂F/∂y, ∂F/∂y'), stacked as ``(2, 4 n + 2)``::
 
     [g, start_0 … start_g, columns (n, grouped), first rows (n), last rows (n), padding]
@@ -23,8 +23,11 @@ from ..physics.residuals import model_residual
 
 __all__ = ["row_ranges", "group_columns", "jacobian_plan", "plan_groups"]
 
-#: Random states probed; a dependence that vanishes by coincidence at one is seen at another.
-_PROBES = 3
+#: Random states probed per level; a dependence that vanishes by coincidence at one is seen
+#: at another.
+_PROBES = 2
+#: Sizes of the unknowns at the probed states (see :func:`row_ranges`).
+_LEVELS = (1e-6, 1e-4, 1e-2, 0.3)
 
 
 @numba.njit(cache=True)
@@ -53,25 +56,26 @@ def row_ranges(model: int, params: np.ndarray, n: int,
     """First and last row reached by each unknown: two int64 arrays (2, n), for ∂F/∂y (row 0)
     and ∂F/∂y' (row 1).  A column that reaches no row gets the empty interval [j, j − 1].
 
-    Probed at ``params`` and at random states close to uniform (every difference between
-    nodes small), so that with parameters of order one every term is of order one: a
-    dependence through a term far below its row's size is lost in rounding.
+    The union over random near-uniform states at several levels (``_LEVELS``), at
+    ``params``: a dependence through a term far below its row's size is lost in rounding
+    (a motor rate e^{f*(1 ± ζV)} that underflows where the shear rate V is large -- next to
+    γ(0) ≡ 0 at a fine grid, V ~ γ/Δs²), so no single state sees every coupling.
     """
     rng = np.random.default_rng(seed)
     first = np.full((2, n), n, dtype=np.int64)
     last = np.full((2, n), -1, dtype=np.int64)
-    for _ in range(_PROBES):
-        # Near uniform and near zero: the first shear angle next to γ(0) ≡ 0 must not drive
-        # one motor team's rate to e^{±100} either.
-        y = 0.01 + 1e-4 * rng.standard_normal(n)
-        yp = 0.1 * rng.standard_normal(n)
-        r = np.empty(n)
-        model_residual(model, 0.0, y, yp, r, params)
-        if not np.all(np.isfinite(r)):
-            raise ValueError("the residual is not finite at the structure probe's state; "
-                             "probe with parameters of order one")
-        for half in range(2):
-            _reached(model, params, y, yp, half == 1, first[half], last[half])
+    r = np.empty(n)
+    for level in _LEVELS:
+        for _ in range(_PROBES):
+            y = level * (1.0 + 0.01 * rng.standard_normal(n))
+            yp = level * rng.standard_normal(n)
+            model_residual(model, 0.0, y, yp, r, params)
+            if not np.all(np.isfinite(r)):
+                continue        # an overflowing rate: this state shows nothing reliable
+            for half in range(2):
+                _reached(model, params, y, yp, half == 1, first[half], last[half])
+    if np.all(last < 0):
+        raise ValueError("the residual is not finite at any structure probe")
     empty = last < 0
     cols = np.broadcast_to(np.arange(n), (2, n))
     first[empty], last[empty] = cols[empty], cols[empty] - 1
