@@ -139,6 +139,90 @@ def test_grouped_jacobian_equals_the_column_by_column_one(model, state):
     assert out["grouped"][2] <= (s.lband + s.uband + 1) < out["lone"][2] == 2 * n
 
 
+def test_bdf_and_ida_reach_the_same_bull_sperm_limit_cycle():
+    params = preset("bull-sperm")
+    runs = {name: simulate("rd", params, 60.0, options=SolverOptions(integrator=name))
+            for name in ("bdf", "ida")}
+    slack = 10 * SolverOptions().atol_motors    # IDA keeps n ≥ 0 to about its tolerance
+    for ds in runs.values():
+        assert ds.attrs["status"] == "completed"
+        for n in (ds["n_plus"], ds["n_minus"]):
+            assert -slack <= float(n.min()) and float(n.max()) <= 1.0
+    assert float(runs["bdf"]["n_plus"].min()) >= 0.0       # the BDF's outputs are clipped
+    assert r_squared(mode_of(runs["bdf"]).mode, mode_of(runs["ida"]).mode) > 0.999
+    assert runs["bdf"].attrs["solver_steps"] > 0
+
+
+def test_bdf_output_times_do_not_change_the_trajectory():
+    """Outputs are interpolated and IDA windows start from accepted steps only: a run advanced
+    in odd chunks equals the one-piece run bit for bit (15 τ include an IDA hand-over)."""
+    params = preset("bull-sperm")
+    whole = Simulation("rd", params)
+    whole.advance(15.0)
+    pieces = Simulation("rd", params)
+    for t in np.arange(0.37, 15.0, 0.37):
+        pieces.advance(float(t))
+    pieces.advance(15.0)
+    assert whole.statistics()["ida_fallbacks"] >= 1
+    np.testing.assert_array_equal(whole.state[0], pieces.state[0])
+
+
+@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
+def test_advance_all_matches_lone_simulations_bit_for_bit(model):
+    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    options = SolverOptions(points=31)
+    starts = []
+    for k in range(3):
+        sim = Simulation(model, params.replace(mu_a=2000.0 + 100 * k), options)
+        sim.advance(5.0 + k)
+        starts.append(sim.snapshot())
+    lone = [Simulation.restore(s) for s in starts]
+    for sim in lone:
+        sim.advance(sim.t + 1.5)
+    batch = [Simulation.restore(s) for s in starts]
+    assert advance_all(batch, [s.t + 1.5 for s in starts]) == ["", "", ""]
+    for a, b in zip(lone, batch):
+        assert a.t == b.t
+        np.testing.assert_array_equal(a.state[0], b.state[0])
+        np.testing.assert_array_equal(a.pose, b.pose)
+
+
+@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
+def test_batched_vector_env_equals_sync_vector_env(model):
+    """Same seeds, same actions: identical observations, rewards and episode ends, across an
+    autoreset (max_time 1.5 τ ends every episode after three 0.5 τ steps)."""
+    kwargs = dict(model=model, max_time=1.5, points=31)
+    batched = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, **kwargs)
+    sync = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, vectorization_mode="sync",
+                        **kwargs)
+    assert isinstance(batched, BatchedSwimmerEnv)
+    rng = np.random.default_rng(1)
+    actions = [rng.uniform(-1, 1, size=batched.action_space.shape) for _ in range(5)]
+    results = []
+    for env in (batched, sync):
+        out = [env.reset(seed=7)[0]]
+        for a in actions:
+            obs, reward, terminated, truncated, _ = env.step(a)
+            out += [obs, reward, terminated, truncated]
+        results.append(out)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)
+    assert any(np.any(x) for x in results[0][4::4])     # an episode did end (truncation)
+
+
+def test_batched_env_ends_only_the_failing_swimmers_episode():
+    """A solver failure in one swimmer of the batch truncates that episode, flags it in
+    ``info`` and keeps its last finite observation; the other swimmers step on."""
+    env = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=3, model="decoupled", points=31)
+    obs0, _ = env.reset(seed=3)
+    env.unwrapped.envs[1].unwrapped._sim._solver.max_steps = 2   # cannot reach the next output
+    obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert list(truncated) == [False, True, False] and not terminated.any()
+    assert list(info["solver_failed"]) == [False, True, False]
+    assert np.all(np.isfinite(obs))
+    np.testing.assert_array_equal(obs[1], obs0[1])
+
+
 @pytest.mark.parametrize("c", [1e-3, 1e-5])
 def test_chemoeh_newton_matrix_pivots_only_in_the_head_block(c):
     """Stored tip first, the chemoEH Newton matrix keeps its diagonal pivots along the whole
