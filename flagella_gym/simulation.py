@@ -1,8 +1,8 @@
 """Simulation drivers: a stateful :class:`Simulation` (advance in chunks, change parameters,
 snapshot and restore) for the RD, chemoEH and decoupled models, and ``simulate`` for whole runs.
 
-A run the solver cannot finish is returned, not raised: the Dataset holds everything up to the failure
-with ``status = "failed"`` and the reason.
+A run the solver cannot finish is returned, not raised: the Dataset holds everything up to the
+failure with ``status = "failed"`` and the reason.
 """
 
 from __future__ import annotations
