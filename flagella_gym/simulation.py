@@ -203,6 +203,15 @@ class Simulation:
             pose_step(self._pose, before, after, self._solver.t - t_prev)
             self._body_cache = (self._solver.t, after)
 
+    def try_advance(self, t: float) -> str:
+        """:meth:`advance` to ``t``; returns '' or, if the solver could not get there, the
+        reason (the state is kept at the last good time)."""
+        try:
+            self.advance(t)
+        except (SolverFailure, RuntimeError) as exc:  # RuntimeError: a solver's own errors
+            return str(exc)
+        return ""
+
     def _body_velocity(self, y: np.ndarray) -> np.ndarray:
         """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0)."""
         return body_velocity(y, self._solver.params, self._body)

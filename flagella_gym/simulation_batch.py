@@ -19,7 +19,6 @@ import numpy as np
 from .numerics import bdf_kernel as kernel
 from .numerics.batch_kernel import B_STEPS, B_T, B_VALID, BODY_STATE, advance_stack
 from .numerics.bdf import BDFSolver
-from .numerics.solver import SolverFailure
 from .physics.residuals import model_number
 
 __all__ = ["advance_all"]
@@ -79,10 +78,7 @@ def _scatter(sims: list, g: dict[str, np.ndarray], status: np.ndarray,
         reasons.append("")
         if status[i] != kernel.OK:
             solver.pending_status = int(status[i])
-            try:
-                sim.advance(float(t_out[i]))
-            except (SolverFailure, RuntimeError) as exc:
-                reasons[i] = str(exc)
+            reasons[i] = sim.try_advance(float(t_out[i]))
     return reasons
 
 
@@ -112,10 +108,7 @@ def advance_all(sims: Sequence, t_out: Sequence[float]) -> list[str]:
         if isinstance(solver, BDFSolver) and not solver.in_ida_window:
             groups[(model_number(solver.residual), solver._y.size)].append(i)
         else:
-            try:
-                sim.advance(float(t_out[i]))
-            except (SolverFailure, RuntimeError) as exc:
-                reasons[i] = str(exc)
+            reasons[i] = sim.try_advance(float(t_out[i]))
     for members in groups.values():
         times = np.array([float(t_out[i]) for i in members])
         for i, reason in zip(members, _advance_group([sims[i] for i in members], times)):

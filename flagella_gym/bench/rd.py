@@ -51,9 +51,10 @@ def run_rd_bench(sample: int = 10, seed: int = 0, t_end: float = 100.0,
     t_ours, ours = _ours(example, t_end)
     t_ida, ida = _ours(example, t_end, "ida")
 
+    base_mode = mode_of(base).mode if base.attrs["status"] == "completed" else None
+
     def r2(ds) -> float:
-        return (r_squared(mode_of(base).mode, mode_of(ds).mode)
-                if base.attrs["status"] == "completed" else math.nan)
+        return r_squared(base_mode, mode_of(ds).mode) if base_mode is not None else math.nan
 
     log(f"notebook example: baseline {t_base:.2f} s ({base.attrs['status']}); "
         f"BDF {t_ours:.2f} s, speedup {t_base / t_ours:.2f}x, limit-cycle R2 {r2(ours):.6f}; "

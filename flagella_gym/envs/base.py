@@ -212,11 +212,7 @@ class SwimmerEnv(gym.Env):
 
     def _advance_simulation(self) -> str:
         """Hold the action for one control interval; returns a failure reason ('' if none)."""
-        try:
-            self._sim.advance(self._target_time())
-        except (SolverFailure, RuntimeError) as exc:
-            return str(exc)
-        return ""
+        return self._sim.try_advance(self._target_time())
 
     def _end_step(self, failure: str):
         """Observation, reward, episode end and info after the simulation was advanced."""
