@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from .models import MODEL_NAMES, ModelAdapter, adapter
-from .numerics.bdf import BDFSolver
+from .numerics.bdf import BDFHistory, BDFSolver
 from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver
 from .numerics.solver import SolverFailure
@@ -87,8 +87,11 @@ def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray
 class Snapshot:
     """Everything needed to continue a simulation exactly where it was (picklable).
 
-    A snapshot holds the consistent state (t, y, y') and the decoupled swimmer's rigid-body
-    pose (IDA objects do not pickle); restoring starts a fresh step history from it.
+    A snapshot holds the consistent state (t, y, y'), the decoupled swimmer's rigid-body
+    pose and, for the compiled BDF integrator, its step history: a simulation restored from it
+    takes the same steps as the original, bit for bit.  Without a history (IDA runs, cached
+    limit-cycle states, :func:`~flagella_gym.envs.limit_cycle.place`) a restore starts a fresh
+    step history at (t, y, y').
     """
 
     model: str
@@ -98,6 +101,9 @@ class Snapshot:
     y: np.ndarray
     yp: np.ndarray
     pose: np.ndarray  # (x0, y0, θ0) of the decoupled swimmer; unused otherwise
+    history: BDFHistory | None = None
+    #: the decoupled swimmer's last (t, body-frame velocity (3,)) (see Simulation.advance)
+    body_cache: tuple[float, np.ndarray] | None = None
 
 
 def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
@@ -156,6 +162,9 @@ class Simulation:
             y, yp = self._consistent(t, y, np.zeros_like(y), params)
         self._solver = _solver(self._adapter, params, options, t, y, yp)
         self._body_cache: tuple[float, np.ndarray] | None = None
+        if snapshot is not None and snapshot.history is not None:
+            self._solver.resume(snapshot.history)
+            self._body_cache = _copy_body_cache(snapshot.body_cache)
 
     # -- state -------------------------------------------------------------------------
     @property
@@ -248,16 +257,27 @@ class Simulation:
 
     # -- snapshots ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
-        """A picklable copy of the current state.
+        """A picklable copy of the current state, taken without disturbing this simulation.
 
-        The step history is not saved, so a restored copy restarts from (t, y, y').
-        The live solver restarts here too: the original and every copy restored from this
-        snapshot then continue bit-for-bit identically.
+        With the BDF integrator the step history travels with the snapshot: this simulation
+        and every copy restored from it continue bit for bit identically, and this one exactly
+        as it would have without the snapshot.  IDA's history cannot be copied, so an IDA run
+        restarts its solver here (original and copies then continue identically, but the
+        original's trajectory differs from an untouched twin's at the solver's tolerance).
         """
+        y, yp = self.state
+        history = self._solver.history()
+        if history is None:
+            self.restart()
+        return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose,
+                        history, _copy_body_cache(self._body_cache))
+
+    def restart(self) -> None:
+        """Discard the integrator's step history and continue from the current (t, y, y'),
+        as a simulation restored from a history-free snapshot does."""
         y, yp = self.state
         self._solver.restart(self.t, y, yp)
         self._body_cache = None  # recomputed from the restarted state, as a restored copy does
-        return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose)
 
     @classmethod
     def restore(cls, snapshot: Snapshot) -> "Simulation":
@@ -315,6 +335,11 @@ class Simulation:
             fields["y"] = poses[:, 1:2] + sn * x + c * y
             fields["x0"], fields["y0"], fields["theta0"] = poses[:, 0], poses[:, 1], theta0
         return fields
+
+
+def _copy_body_cache(cache: tuple[float, np.ndarray] | None
+                     ) -> tuple[float, np.ndarray] | None:
+    return None if cache is None else (cache[0], cache[1].copy())
 
 
 def simulate(model: str, params: MotorParams, t_end: float = 100.0, *,

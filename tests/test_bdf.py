@@ -167,6 +167,29 @@ def test_bdf_output_times_do_not_change_the_trajectory():
     np.testing.assert_array_equal(whole.state[0], pieces.state[0])
 
 
+def test_snapshot_inside_an_ida_window_changes_nothing():
+    """A snapshot taken while IDA integrates a hand-over window (the second: the original
+    reuses its IDA object, the copy starts a new one): the original continues as an untouched
+    twin, and the restored copy (which re-runs the window from its start) exactly as both."""
+    import pickle
+    params = preset("bull-sperm")
+    twin, sim = Simulation("rd", params), Simulation("rd", params)
+    t = 0.0
+    while not (sim._solver.in_ida_window and sim.statistics()["ida_fallbacks"] == 2):
+        t += 2e-4
+        sim.advance(t)
+        twin.advance(t)
+        assert t < 15.0, "no second IDA window in 15 τ"
+    copy = Simulation.restore(pickle.loads(pickle.dumps(sim.snapshot())))
+    assert copy._solver.in_ida_window
+    for run in (twin, sim, copy):
+        run.advance(t + 3.0)              # through the window's end and a later window
+    assert twin.statistics()["ida_fallbacks"] >= 3
+    np.testing.assert_array_equal(sim.state[0], twin.state[0])
+    np.testing.assert_array_equal(copy.state[0], twin.state[0])
+    assert copy.statistics()["steps"] == twin.statistics()["steps"]
+
+
 @pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
 def test_advance_all_matches_lone_simulations_bit_for_bit(model):
     params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)

@@ -96,17 +96,52 @@ def test_fixed_asymmetry_swims_in_circles():
     assert spread.max() < 10.0  # it stays near a circle instead of leaving
 
 
-def test_pickled_env_continues_identically():
-    env = gym.make(IDS[1], model="chemoeh").unwrapped
-    env.reset(seed=5)
-    for _ in range(3):
-        env.step(np.array([0.2, 0.1]))
-    clone = pickle.loads(pickle.dumps(env))
-    for _ in range(3):
-        a = env.step(np.array([-0.4, 0.5]))
-        b = clone.step(np.array([-0.4, 0.5]))
+def _assert_same_steps(got, expected):
+    """Step results (obs, reward, terminated, truncated, info) equal bit for bit."""
+    assert len(got) == len(expected)
+    for a, b in zip(got, expected):
         np.testing.assert_array_equal(a[0], b[0])
-        assert a[1] == b[1]
+        assert a[1:4] == b[1:4]
+        assert a[4].keys() == b[4].keys()
+        for key in a[4]:
+            if isinstance(a[4][key], dict):
+                assert a[4][key] == b[4][key], key
+            else:
+                np.testing.assert_array_equal(a[4][key], b[4][key], err_msg=key)
+
+
+@pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
+def test_looking_at_an_env_mid_episode_changes_nothing(model):
+    """Pickling, deep-copying or snapshotting an env after 50 steps: it and each copy take the
+    next 50 steps exactly as a twin that nobody looked at (BDF carries its step history)."""
+    import copy
+
+    from flagella_gym.simulation import Simulation
+    actions = np.random.default_rng(3).uniform(-1, 1, size=(100, 2))
+
+    def make():
+        env = gym.make(IDS[1], model=model).unwrapped
+        env.reset(seed=5)
+        return env
+    twin = make()
+    expected = [twin.step(a) for a in actions]
+    env = make()
+    _assert_same_steps([env.step(a) for a in actions[:50]], expected[:50])
+    pickled = pickle.loads(pickle.dumps(env))
+    copied = copy.deepcopy(env)
+    snapshot = pickle.loads(pickle.dumps(env.simulation.snapshot()))
+    _assert_same_steps([env.step(a) for a in actions[50:]], expected[50:])
+    for clone in (pickled, copied):
+        _assert_same_steps([clone.step(a) for a in actions[50:]], expected[50:])
+    # the bare simulation restored from the snapshot follows the twin's simulation too
+    restored = Simulation.restore(snapshot)
+    restored.advance(restored.t + 10.0)
+    reference = make()
+    for a in actions[:50]:
+        reference.step(a)
+    reference.simulation.advance(reference.simulation.t + 10.0)
+    np.testing.assert_array_equal(restored.state[0], reference.simulation.state[0])
+    np.testing.assert_array_equal(restored.pose, reference.simulation.pose)
 
 
 def test_render_rgb_array():

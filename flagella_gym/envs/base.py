@@ -153,6 +153,12 @@ class SwimmerEnv(gym.Env):
         f = self._sim.fields()
         return {"s": self._s, **{k: f[k] for k in ("x", "y", "gamma", "n_plus", "n_minus")}}
 
+    @property
+    def simulation(self) -> Simulation | None:
+        """The live simulation of the current episode (None before the first reset); for
+        inspection -- e.g. ``simulation.snapshot()``, which leaves the episode unchanged."""
+        return self._sim
+
     def head_path(self) -> list[np.ndarray]:
         """Head centres (2,) at every step of the episode so far, L."""
         return list(self._path)
@@ -247,7 +253,7 @@ class SwimmerEnv(gym.Env):
                 "solver": {k: v for k, v in self._sim.statistics().items()
                            if k != "wall_time_s"}}
 
-    # -- pickling: the simulation travels as a snapshot (t, y, y', pose) ----------------
+    # -- pickling: the simulation travels as a snapshot (state, pose, step history) ------
     def __getstate__(self):
         state = self.__dict__.copy()
         if self._sim is not None:

@@ -68,6 +68,9 @@ def _compute(model: str, params: MotorParams, options: SolverOptions, phases: in
     for k in range(phases):
         if k:
             sim.advance(t0 + k * period / phases)
+        # Episodes start from these states with a fresh step history; restarting here too
+        # makes each stored phase the start of the same trajectory the cycle was taken from.
+        sim.restart()
         snap = sim.snapshot()
         ys.append(snap.y)
         yps.append(snap.yp)
@@ -104,6 +107,7 @@ def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
     """
     if snapshot.model != "chemoeh":
         return dataclasses.replace(snapshot, pose=np.array([x, y, heading]))
+    # a step history is not rotated with the state: the placed state starts a fresh one
     state, rate = snapshot.y.copy(), snapshot.yp.copy()
     ix, iy, it = chemoeh.X0, chemoeh.Y0, chemoeh.THETA0
     turn = heading - state[it]
@@ -111,5 +115,5 @@ def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
     state[ix], state[iy] = x, y
     state[it] = heading
     rate[ix], rate[iy] = c * rate[ix] - s * rate[iy], s * rate[ix] + c * rate[iy]
-    return dataclasses.replace(snapshot, y=state, yp=rate)
+    return dataclasses.replace(snapshot, y=state, yp=rate, history=None, body_cache=None)
 

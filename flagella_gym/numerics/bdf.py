@@ -21,7 +21,9 @@ advanced in one compiled call (:mod:`flagella_gym.simulation_batch`).
 
 from __future__ import annotations
 
+import copy
 import time as _time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,12 +33,33 @@ from .ida import DAESolver
 from .solver import OutputState, ResidualFn, SolverFailure, SolverStats
 from .sparsity import jacobian_plan
 
-__all__ = ["BDFSolver"]
+__all__ = ["BDFSolver", "BDFHistory"]
 
 #: IDA's first step in a hand-over window, τ.  Fixed, so that the window's trajectory does not
 #: depend on the output times (IDA would pick 1e-3 of the distance to its first output), and
 #: small, because the window opens where the step size collapsed (IDA then grows it 2x a step).
 FALLBACK_FIRST_STEP = 1e-12
+
+
+@dataclass(frozen=True)
+class BDFHistory:
+    """What a :class:`BDFSolver` carries from step to step beyond (t, y, y') -- picklable
+    copies, so that a solver resumed from them takes the same steps as the original.
+
+    Attributes:
+        arrays: the kernel's arrays (difference array ``D`` (8, n), Jacobian halves, LU
+            factors and pivots, scalars ``sc``, counters ``cnt``; see :mod:`.bdf_kernel`).
+        stats: outputs, restarts, wall time and IDA hand-overs so far.
+        pending_status: a kernel status not yet handled (see ``BDFSolver.pending_status``).
+        window: the IDA hand-over window in progress, as its start (t, y (n,), y' (n,)) and
+            its end time, or None.  IDA objects do not pickle; a resumed solver re-runs the
+            window from its start to t, which IDA does with the same internal steps.
+    """
+
+    arrays: dict
+    stats: SolverStats
+    pending_status: int
+    window: tuple[float, np.ndarray, np.ndarray, float] | None
 
 
 class BDFSolver(OutputState):
@@ -77,6 +100,7 @@ class BDFSolver(OutputState):
         self.stats = SolverStats(extra={"ida_fallbacks": 0})
         self._fallback: DAESolver | None = None
         self._ida_until: float | None = None     # end of the current IDA window
+        self._window_start: tuple[float, np.ndarray, np.ndarray] | None = None
         #: Status of a kernel call made on this solver's arrays from outside (a batched
         #: driver); the next :meth:`advance` handles it as its own first kernel call would.
         self.pending_status = 0
@@ -182,17 +206,45 @@ class BDFSolver(OutputState):
         t_int = float(a["sc"][kernel.S_T])
         y_int, yp_int = np.empty_like(self._y), np.empty_like(self._y)
         kernel.interpolate(a["D"], a["sc"], t_int, y_int, yp_int)
+        self._start_window(t_int, y_int, yp_int, t_int + self.fallback_span)
+        self.stats.extra["ida_fallbacks"] += 1
+
+    def _start_window(self, t0: float, y0: np.ndarray, yp0: np.ndarray, until: float) -> None:
+        """IDA at the consistent (t0, y0, y0'), integrating until ``until``."""
         if self._fallback is None:
-            self._fallback = DAESolver(self.residual, self.params, t_int, y_int, yp_int,
+            self._fallback = DAESolver(self.residual, self.params, t0, y0, yp0,
                                        lband=self.lband, uband=self.uband,
                                        algebraic=self.algebraic, rtol=self.rtol,
                                        atol=self.atol, nonnegative=self.nonnegative,
                                        max_steps=self.max_steps,
                                        first_step=FALLBACK_FIRST_STEP)
         else:
-            self._fallback.restart(t_int, y_int, yp_int)
-        self._ida_until = t_int + self.fallback_span
-        self.stats.extra["ida_fallbacks"] += 1
+            self._fallback.restart(t0, y0, yp0)
+        self._window_start = (t0, y0.copy(), yp0.copy())
+        self._ida_until = until
+
+    # -- history: observe without disturbing ------------------------------------------
+    def history(self) -> BDFHistory:
+        """Copies of the step history (with :attr:`t`, :attr:`y`, :attr:`yp` all a
+        :meth:`resume` needs); taking them changes nothing in this solver."""
+        window = (None if self._ida_until is None
+                  else (*self._window_start, self._ida_until))
+        return BDFHistory({k: v.copy() for k, v in self.arrays.items()},
+                          copy.deepcopy(self.stats), int(self.pending_status), window)
+
+    def resume(self, history: BDFHistory) -> None:
+        """Continue with ``history`` (taken from a solver at this solver's current t, y, y'),
+        so that this solver steps exactly as that one goes on to do."""
+        for name, value in history.arrays.items():
+            self.arrays[name][...] = value
+        self.stats = copy.deepcopy(history.stats)
+        self.pending_status = history.pending_status
+        self._ida_until = self._window_start = None
+        if history.window is not None:
+            t0, y0, yp0, until = history.window
+            self._start_window(t0, y0, yp0, until)
+            if self.t > t0:
+                self._fallback.advance(self.t)
 
     def finish(self, status: int, t: float) -> None:
         """Take over the output of a kernel call to ``t``."""
@@ -231,5 +283,5 @@ class BDFSolver(OutputState):
         a["sc"][kernel.S_T] = t
         a["sc"][kernel.S_START] = 1.0
         self.pending_status = 0
-        self._ida_until = None
+        self._ida_until = self._window_start = None
         return y

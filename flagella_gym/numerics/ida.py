@@ -121,6 +121,12 @@ class DAESolver(OutputState):
         self.stats.outputs += 1
         return self._y, self._yp
 
+    def history(self) -> None:
+        """None: an IDA object's step history cannot be copied (it does not pickle), so a
+        snapshot of an IDA run restarts it (see :meth:`Simulation.snapshot
+        <flagella_gym.simulation.Simulation.snapshot>`)."""
+        return None
+
     def restart(self, t: float, y: np.ndarray, yp: np.ndarray,
                 params: np.ndarray | None = None) -> None:
         """Continue from the consistent state ``(t, y, yp)``, optionally with new ``params``."""
