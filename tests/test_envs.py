@@ -43,17 +43,28 @@ def test_same_seed_same_episode_different_seed_differs():
 
 @pytest.mark.parametrize("model, steps", [("decoupled", 2000), ("chemoeh", 300)])
 def test_random_actions_at_the_bounds_stay_finite(model, steps):
+    """Bang-bang actions beyond the box (clipped to ±1) at the default spans: the solver never
+    fails, and the applied parameters are the bounds' μa_base·1.5^±1, Sp_base·2^±1, C = ±1."""
     env = gym.make(IDS[1], model=model, control_interval=0.1, max_time=50.0,
                    actions=("activity", "viscosity", "asymmetry"))
     rng = np.random.default_rng(0)
     env.reset(seed=0)
+    allowed = {"mu_a": (2000.0 * 1.5, 2000.0 / 1.5), "sp": (2.0, 0.5), "curvature": (1.0, -1.0)}
+    episodes = 1
     for _ in range(steps):
         action = rng.choice([-1.0, 1.0], size=3) * rng.uniform(1.0, 2.0, size=3)  # beyond: clipped
         obs, reward, terminated, truncated, info = env.step(action)
+        assert not info["solver_failed"], info.get("failure_reason")
         assert np.all(np.isfinite(obs)) and np.isfinite(reward)
         assert env.observation_space.contains(obs)
+        for key, (high, low) in allowed.items():
+            expected = high if action[("mu_a", "sp", "curvature").index(key)] > 0 else low
+            assert info[key] == pytest.approx(expected, rel=1e-12), key
         if terminated or truncated:
+            assert info["time"] >= 50.0 - 1e-9 or terminated  # only the clock ends it
             env.reset()
+            episodes += 1
+    assert episodes >= (2 if model == "decoupled" else 1)
 
 
 def test_non_finite_actions_are_rejected():
@@ -71,16 +82,27 @@ def test_bad_options_name_the_option():
 
 
 def test_sensed_concentration_is_the_field_at_the_head():
+    """c = a / max(r, a) (a = 0.5 L) at the head centre, which sits ε = head_major behind the
+    base along the head axis: computed here from the pose, the head size and the source."""
     env = gym.make(IDS[1], model="decoupled").unwrapped
     obs, info = env.reset(seed=3)
+    log_c_before = None
     for _ in range(5):
         obs, _, _, _, info = env.step(np.array([0.0, 0.3]))
-        c = env.field.concentration(info["head_position"])
-        assert info["concentration"] == pytest.approx(float(c))
-        assert obs[-2] == pytest.approx(np.log(c) / 5.0, rel=1e-5)
+        x0, y0, theta0 = env.simulation.pose
+        head = np.array([x0 - 0.077 * np.cos(theta0), y0 - 0.077 * np.sin(theta0)])
+        np.testing.assert_allclose(info["head_position"], head, rtol=0, atol=1e-15)
+        c = 0.5 / max(float(np.hypot(*(head - info["source"]))), 0.5)
+        assert info["concentration"] == pytest.approx(c, rel=1e-12)
+        assert obs[-2] == pytest.approx(np.log(c) / 5.0, rel=1e-6)
+        if log_c_before is not None:
+            assert obs[-1] == pytest.approx(10.0 * (np.log(c) - log_c_before), rel=1e-5)
+        log_c_before = np.log(c)
 
 
 def test_fixed_asymmetry_swims_in_circles():
+    """C = +1 (action 1 at max_curvature 1): the swimmer circles clockwise (θ0 decreases,
+    the README's convention) at ≈ 0.05 rad/τ, on a path ≈ 2·0.027/0.05 ≈ 1.1 L across."""
     env = gym.make(IDS[1], model="decoupled", control_interval=1.0, max_time=400.0,
                    domain_radius=1e3, source_distance=(500.0, 600.0)).unwrapped
     env.reset(seed=0)
@@ -90,10 +112,10 @@ def test_fixed_asymmetry_swims_in_circles():
         headings.append(info["heading"])
         positions.append(info["head_position"])
     turned = np.unwrap(headings)
-    assert abs(turned[-1] - turned[0]) > 2 * np.pi  # more than a full turn
+    assert turned[-1] - turned[0] < -2 * np.pi  # more than a full turn, clockwise
     positions = np.array(positions)
     spread = positions.max(axis=0) - positions.min(axis=0)
-    assert spread.max() < 10.0  # it stays near a circle instead of leaving
+    assert spread.max() < 2.0  # it stays on a circle about a body length across
 
 
 def _assert_same_steps(got, expected):

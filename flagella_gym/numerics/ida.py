@@ -46,13 +46,20 @@ class DAESolver(OutputState):
         max_steps: internal steps allowed per :meth:`advance` output.
         first_step: size of the first step after every (re)start, τ; 0 lets IDA choose it
             from the distance to the first output (which then shapes the trajectory).
+        max_conv_fails: Newton convergence failures allowed within one step (each cuts the
+            step by 4).  IDA's default, 10, gives up where a motor team's detachment runs
+            away (rates ~1e14/τ, e.g. right after a jump of C or μa): from a step of ~1e-5 τ
+            ten cuts reach only ~1e-11 τ, short of the steps that resolve it.  Measured on
+            2000 bang-bang env steps at the default spans (0.1 τ each, all three actions):
+            27 solver failures with 10, none with 1000.  A run that never needs more than
+            ten is unchanged.
     """
 
     def __init__(self, residual: ResidualFn, params: np.ndarray, t0: float, y0: np.ndarray,
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
                  nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
-                 first_step: float = 0.0):
+                 first_step: float = 0.0, max_conv_fails: int = 1000):
         self.params = params
         self.stats = SolverStats()
         self._residual = residual
@@ -75,6 +82,7 @@ class DAESolver(OutputState):
             options["first_step_size"] = float(first_step)
         self._ida = IDA(resfn, linsolver="band", lband=int(lband), uband=int(uband),
                         rtol=float(rtol), atol=atol, max_steps=int(max_steps),
+                        max_conv_fails=int(max_conv_fails),
                         algebraic_vars_idx=np.flatnonzero(algebraic),
                         exclude_algvar_from_error=True, old_api=False, **options)
         # init_step once; later restarts use reinit_IC (see module docstring).
