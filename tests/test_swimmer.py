@@ -1,5 +1,6 @@
 """The free swimmer (chemoEH and decoupled) against the paper and MODEL.md's measurements."""
 
+import math
 import pickle
 
 import numpy as np
@@ -17,8 +18,11 @@ def test_chemoeh_beat_equals_rd_in_the_decoupling_region(bull_swimmers):
     ds = bull_swimmers["chemoeh", 0.0]
     assert ds.attrs["status"] == "completed"
     assert r_squared(mode_of(bull_swimmers["rd"]).mode, mode_of(ds).mode) >= 0.99
-    # Paper: Ĥ = 3.4e-4 at the bull-sperm set, Sp = 1.
-    assert swimming_measures(ds)["decoupling_ratio"] == pytest.approx(3.4e-4, rel=1.0)
+    # Paper: Ĥ = 3.4e-4 at the bull-sperm set, Sp = 1 (two digits; its run length and
+    # window are not given); MODEL.md's independent implementation: 3.55e-4 (101 points, IDA).
+    h = swimming_measures(ds)["decoupling_ratio"]
+    assert h == pytest.approx(3.4e-4, rel=0.1)
+    assert h == pytest.approx(3.55e-4, rel=0.05)
 
 
 def test_bull_sperm_swims_head_first_at_the_measured_speed(bull_swimmers):
@@ -30,14 +34,69 @@ def test_bull_sperm_swims_head_first_at_the_measured_speed(bull_swimmers):
     assert abs(m["path_curvature"]) < 0.05  # C = 0: straight on average
 
 
-def test_static_curvature_turns_the_swimmer(bull_swimmers):
-    for model in ("chemoeh", "decoupled"):
-        straight = swimming_measures(bull_swimmers[model, 0.0])
-        curved = swimming_measures(bull_swimmers[model, 0.2])
-        assert abs(curved["path_curvature"]) > 20 * abs(straight["path_curvature"])
-    signs = {np.sign(swimming_measures(bull_swimmers[m, 0.2])["heading_drift"])
-             for m in ("chemoeh", "decoupled")}
-    assert len(signs) == 1  # both models turn the same way
+def _spheroid_coefficients(major, minor):
+    """(c_T, c_N, c_Ω) of a prolate spheroid (MODEL.md)."""
+    e = math.sqrt(1.0 - (minor / major) ** 2)
+    ell = math.log((1 + e) / (1 - e))
+    return (8 * e**3 / (3 * (-2 * e + (1 + e * e) * ell)),
+            16 * e**3 / (3 * (2 * e + (3 * e * e - 1) * ell)),
+            4 * e**3 * (2 - e * e) / (3 * (1 - e * e) * (-2 * e + (1 + e * e) * ell)))
+
+
+def _rotation_rate(gamma, gamma_t, s, p):
+    """Ω (rad/τ) of a free swimmer whose head-frame beat is γ (m,), γ_t (m,): zero force and
+    torque under RFT (ξt = ξn/2) plus the head's drag, written here from MODEL.md alone."""
+    h = s[1] - s[0]
+    weights = np.full(len(s), h)
+    weights[[0, -1]] = h / 2
+
+    def cumulative(f):
+        out = np.zeros_like(f)
+        out[1:] = np.cumsum(0.5 * h * (f[1:] + f[:-1]), axis=0)
+        return out
+    tan = np.stack([np.cos(gamma), np.sin(gamma)], -1)
+    nor = np.stack([-tan[:, 1], tan[:, 0]], -1)
+    arm = cumulative(tan)                                    # r(s) - r(0)
+    sp4 = p.sp ** 4
+    c_t, c_n, c_r = _spheroid_coefficients(p.head_major, p.head_minor)
+    log_factor = math.log(1 / p.flagellum_radius)
+    eps = p.head_major
+    drag_t, drag_n = 1.5 * eps * log_factor * c_t * sp4, 1.5 * eps * log_factor * c_n * sp4
+    drag_r = 2 * eps * p.head_minor ** 2 * log_factor * c_r * sp4
+
+    def load(u, u_head, omega):
+        """Total force (2,) and torque about the base for point velocities u (m, 2)."""
+        f = -sp4 * ((u * nor).sum(-1)[:, None] * nor + 0.5 * (u * tan).sum(-1)[:, None] * tan)
+        f_head = -np.array([drag_t * u_head[0], drag_n * u_head[1]])   # head axis along x
+        torque = (weights * (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])).sum()
+        torque += -eps * f_head[1] - drag_r * omega                     # head centre at (−ε, 0)
+        return np.r_[(weights[:, None] * f).sum(0) + f_head, torque]
+    rigid = [load(np.broadcast_to([1.0, 0.0], arm.shape), np.array([1.0, 0.0]), 0.0),
+             load(np.broadcast_to([0.0, 1.0], arm.shape), np.array([0.0, 1.0]), 0.0),
+             load(np.stack([-arm[:, 1], arm[:, 0]], -1), np.array([0.0, -eps]), 1.0)]
+    beat = load(cumulative(gamma_t[:, None] * nor), np.zeros(2), 0.0)
+    return np.linalg.solve(np.column_stack(rigid), -beat)[2]
+
+
+def test_static_curvature_turns_the_swimmer_at_the_rft_rate(bull_swimmers):
+    """C = 0.2: the decoupled swimmer's heading drifts at the mean over whole beats of the
+    rotation rate that zero force and torque give for its beat (computed independently here);
+    chemoEH, in the decoupling region, within 5 % of it; the same sense, clockwise."""
+    ds = bull_swimmers["decoupled", 0.2]
+    m = swimming_measures(ds)
+    t = ds["time"].values
+    window = ds.isel(time=np.flatnonzero(t >= t[-1] - m["beats_analysed"] * m["period"] - 1e-9))
+    params = SwimmerParams(**preset("bull-sperm", curvature=0.2).as_dict(), sp=1.0)
+    omega = [_rotation_rate(g, g_t, ds["s"].values, params)
+             for g, g_t in zip(window["gamma"].values, window["shear_rate"].values)]
+    tw = window["time"].values
+    expected = np.trapezoid(omega, tw) / (tw[-1] - tw[0])
+    assert expected < -0.005                                  # it turns, clockwise
+    assert m["heading_drift"] == pytest.approx(expected, rel=1e-6)
+    full = swimming_measures(bull_swimmers["chemoeh", 0.2])["heading_drift"]
+    assert full == pytest.approx(expected, rel=0.05)
+    straight = swimming_measures(bull_swimmers["chemoeh", 0.0])["heading_drift"]
+    assert abs(straight) < 0.02 * abs(expected)
 
 
 def test_turning_direction_flips_with_curvature():
@@ -78,19 +137,24 @@ def test_decoupled_balance_converges_with_the_check_resolution():
     assert fine[0] < 0.25 * coarse[0] and fine[1] < 0.25 * coarse[1]
 
 
-def test_flagellum_keeps_its_length(bull_swimmers):
-    # The shape is built from tangent angles (length 1 by construction); the test is that the
-    # computed base motion moves it inextensibly: ∂s u_t − θ_s u_n = 0 for the velocity field.
+def test_internal_forces_move_the_flagellum_inextensibly(bull_swimmers):
+    """The velocity that the internal forces give through RFT, u_n = (N_s + T θ_s)/Sp⁴ and
+    u_t = 2 (T_s − N θ_s)/Sp⁴, satisfies ∂s u_t − θ_s u_n = 0 (MODEL.md): the tension
+    equation holds on the saved N, T, θ, to the finite differences' error (a sign flip in
+    the tension's coupling leaves a residual ~5× the terms)."""
     ds = bull_swimmers["chemoeh", 0.0].sel(time=slice(30, None))
-    t = ds["time"].values
-    ux = np.gradient(ds["x"].values, t, axis=0)
-    uy = np.gradient(ds["y"].values, t, axis=0)
-    theta = ds["theta"].values
-    ut = ux * np.cos(theta) + uy * np.sin(theta)
-    un = -ux * np.sin(theta) + uy * np.cos(theta)
     s = ds["s"].values
-    stretch = np.gradient(ut, s, axis=1) - np.gradient(theta, s, axis=1) * un
-    assert np.abs(stretch[10:-10]).max() < 2e-2 * np.abs(un[10:-10]).max() / (s[1] - s[0])
+    theta, normal, tension = ds["theta"].values, ds["N"].values, ds["T"].values
+
+    def d_ds(f):
+        return np.gradient(f, s, axis=1, edge_order=2)
+    sp4 = float(ds.attrs["sp"]) ** 4
+    u_n = (d_ds(normal) + tension * d_ds(theta)) / sp4
+    u_t = 2.0 * (d_ds(tension) - normal * d_ds(theta)) / sp4
+    stretch = d_ds(u_t) - d_ds(theta) * u_n
+    scale = np.abs(d_ds(u_t)) + np.abs(d_ds(theta) * u_n)
+    inner = slice(2, -2)
+    assert np.percentile(np.abs(stretch[:, inner]), 90) < 0.03 * np.percentile(scale[:, inner], 90)
 
 
 def test_standing_wave_near_onset_does_not_swim():
