@@ -112,3 +112,16 @@ def test_behaviour_cloning_fits_the_demonstrated_actions():
     after = clone_into(policy, obs, actions, epochs=300)
     assert after < 0.05 and after < before / 5
     assert torch.equal(policy.log_std, log_std)  # exploration noise untouched
+
+
+def test_evaluation_results_do_not_depend_on_the_worker_count():
+    """The same seeds in one process or spread over two workers: identical outcomes (each
+    episode seeds its env and its random policy from its own seed)."""
+    env_kwargs = {"model": "decoupled", "control_interval": 2.0, "max_time": 10.0}
+    policies = {"scripted": ("scripted", None), "random": ("random", 0)}
+    serial = compare_policies(policies, CHEMOTAXIS, env_kwargs, episodes=3, seed=40, workers=1)
+    parallel = compare_policies(policies, CHEMOTAXIS, env_kwargs, episodes=3, seed=40,
+                                workers=2)
+    assert serial == parallel
+    assert [o.seed for o in serial["random"]] == [40, 41, 42]
+    assert len({o.final_distance for o in serial["random"]}) == 3   # three different episodes

@@ -14,15 +14,29 @@ def cache(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_limit_cycle_is_periodic_and_cached(cache):
+def test_limit_cycle_is_periodic_and_cached(cache, monkeypatch):
+    import flagella_gym.envs.limit_cycle as lc
+    computed = []
+    compute = lc._compute
+
+    def compute_once(*args):   # a second computation of the same cycle is an error
+        if computed:
+            raise AssertionError("limit cycle computed again instead of read from the cache")
+        computed.append(args)
+        return compute(*args)
+    monkeypatch.setattr(lc, "_compute", compute_once)
     params = SwimmerParams(**preset("bull-sperm").as_dict())
     cycle = limit_cycle("decoupled", params, phases=8, settle=40.0)
     assert cycle.period == pytest.approx(3.39, rel=0.02)
     files = list(cache.glob("decoupled-*.npz"))
     assert len(files) == 1
-    again = limit_cycle("decoupled", params, phases=8, settle=40.0)
+    again = limit_cycle("decoupled", params, phases=8, settle=40.0)   # a hit: no computation
+    assert len(computed) == 1
     for a, b in zip(cycle.snapshots, again.snapshots):
         np.testing.assert_array_equal(a.y, b.y)
+    # another parameter set is another entry, not a stale hit
+    with pytest.raises(AssertionError, match="computed again"):
+        limit_cycle("decoupled", params.replace(mu_a=2100.0), phases=8, settle=40.0)
     # one period after the first phase the shape returns (limit cycle)
     sim = Simulation.restore(cycle.snapshots[0])
     sim.advance(cycle.snapshots[0].t + cycle.period)

@@ -34,12 +34,13 @@ def _episode(tmp_path, steps, seed=0, **kwargs):
         rewards.append(r), infos.append(info), actions.append(a)
         if terminated or truncated:
             break
+    final = env.unwrapped.swimmer_fields()
     env.close()
-    return env.paths[0], rewards, infos, np.array(actions)
+    return env.paths[0], rewards, infos, np.array(actions), final
 
 
 def test_recorded_episode_reads_back_with_the_env_values(tmp_path):
-    path, rewards, infos, actions = _episode(tmp_path, steps=6)
+    path, rewards, infos, actions, final = _episode(tmp_path, steps=6)
     _verify(path)
     cols = read_columns(path)
     expected = {"/lab/field", "/lab/source", "/lab/swimmer", "/lab/head", "/lab/path",
@@ -61,9 +62,13 @@ def test_recorded_episode_reads_back_with_the_env_values(tmp_path):
                                   [i["concentration"] for i in infos])
     np.testing.assert_allclose(scalars["scalars/action/asymmetry"][1], actions[:, 1], rtol=1e-6)
     assert read_tensor(path, "kymograph/gamma").shape == (7, 51)  # (steps + 1) × points
-    # the last logged centreline is the env's final lab-frame centreline (flipped y)
+    # the last logged centreline is the env's final lab-frame centreline (y flipped for the
+    # viewer's downward y axis), to float32 precision
     strip = np.asarray(cols["/lab/swimmer"]["LineStrips2D:strips"][-1][0])
-    assert strip.shape == (51, 2)
+    np.testing.assert_allclose(strip, np.stack([final["x"], -final["y"]], -1), rtol=1e-6,
+                               atol=1e-6)
+    np.testing.assert_allclose(read_tensor(path, "kymograph/gamma")[-1], final["gamma"],
+                               rtol=1e-6, atol=1e-7)
 
 
 def test_solver_failure_still_leaves_a_readable_recording(tmp_path):
@@ -121,13 +126,34 @@ def test_simulation_result_recording(tmp_path):
 
 
 def test_demo_writes_a_verified_recording_and_a_picture(tmp_path, capsys):
+    """The README's main job: the shipped policy (not the fallback controller) steers the
+    demo's seed to the source; the recording and the picture are written, and recording did
+    not change the episode: `evaluate --json` on the same seed, unrecorded, in a worker
+    process, ends identically."""
+    import json
+
     from flagella_gym.cli import main
     assert main(["demo", "--out", str(tmp_path)]) == 0
-    summary = __import__("json").loads(capsys.readouterr().out.strip().splitlines()[-1])
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["policy"] == "shipped PPO policy"
+    assert summary["success"] and not summary["solver_failed"]
     rrd = [f for f in os.listdir(tmp_path) if f.endswith(".rrd")]
     png = [f for f in os.listdir(tmp_path) if f.endswith(".png")]
     assert rrd and png and summary["rerun"].endswith(rrd[0])
     _verify(str(tmp_path / rrd[0]))
     steps, distance = read_scalars(str(tmp_path / rrd[0]))["scalars/distance_to_source"]
     assert distance[-1] == pytest.approx(summary["final_distance"], rel=1e-12)
+    assert distance[-1] < 0.5                      # inside the default source_radius
     assert len(steps) == summary["steps"] + 1
+
+    assert main(["evaluate", "--episodes", "1", "--seed", str(summary["seed"]),
+                 "--workers", "2", "--json"]) == 0
+    table = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(table) == {"shipped", "scripted", "random"}
+    shipped = table["shipped"]
+    assert shipped["episodes"] == 1 and shipped["success_rate"] == 1.0
+    assert shipped["mean_time"] == summary["time"]
+    assert shipped["mean_final_distance"] == summary["final_distance"]
+    assert shipped["mean_return"] == summary["return"]
+    for row in table.values():
+        assert 0.0 <= row["success_rate"] <= 1.0 and row["solver_failures"] == 0

@@ -1,25 +1,44 @@
-"""The IDA driver: chunked advancing, restarts from a saved state, failures."""
+"""Both integrators' drivers (the compiled BDF and SUNDIALS IDA, :class:`DAESolver`): chunked
+advancing, restarts from a saved state, new parameters, failures."""
 
 import numpy as np
 import pytest
 
+from flagella_gym.numerics.bdf import BDFSolver
+from flagella_gym.numerics.ida import DAESolver
 from flagella_gym.numerics.solver import SolverFailure
 from flagella_gym.parameters import preset
 from flagella_gym.physics import rd
-from flagella_gym.simulation import SolverOptions, rd_solver, simulate_rd
+from flagella_gym.simulation import SolverOptions, simulate_rd
+from flagella_gym.simulation import rd_solver as _rd_solver
 
 
-def test_chunks_equal_one_run():
+@pytest.fixture(params=["bdf", "ida"])
+def integrator(request):
+    return request.param
+
+
+@pytest.fixture
+def rd_solver(integrator):
+    """rd_solver(params[, options]) on this test's integrator."""
+    def make(params, options=SolverOptions()):
+        solver = _rd_solver(params, options.replace(integrator=integrator))
+        assert isinstance(solver, {"bdf": BDFSolver, "ida": DAESolver}[integrator])
+        return solver
+    return make
+
+
+def test_chunks_equal_one_run(rd_solver):
     params = preset("notebook")
     one = rd_solver(params)
     one.advance(6.0)
     chunked = rd_solver(params)
     for t in (1.0, 2.5, 4.0, 6.0):
         chunked.advance(t)
-    np.testing.assert_array_equal(one.y, chunked.y)  # IDA steps past outputs: identical
+    np.testing.assert_array_equal(one.y, chunked.y)  # both step past outputs: identical
 
 
-def test_restart_from_saved_state_continues_the_same_trajectory():
+def test_restart_from_saved_state_continues_the_same_trajectory(rd_solver):
     params = preset("notebook")
     reference = rd_solver(params)
     reference.advance(3.0)
@@ -32,7 +51,7 @@ def test_restart_from_saved_state_continues_the_same_trajectory():
     np.testing.assert_allclose(restored.y[gamma], reference.y[gamma], atol=1e-4)
 
 
-def test_restart_with_new_parameters_uses_them():
+def test_restart_with_new_parameters_uses_them(rd_solver):
     params = preset("notebook")
     solver = rd_solver(params)
     solver.advance(2.0)
@@ -43,10 +62,10 @@ def test_restart_with_new_parameters_uses_them():
     assert np.abs(rd.unpack(solver.y)["gamma"]).max() < 1e-6  # relaxed: nothing drives it
 
 
-def test_failure_is_reported_not_raised_by_simulate():
-    # Three internal steps between outputs cannot cover a beat: IDA gives up.
-    ds = simulate_rd(preset("bull-sperm"), 10.0, options=SolverOptions(max_steps=3),
-                     save_every=1.0)
+def test_failure_is_reported_not_raised_by_simulate(rd_solver, integrator):
+    # Three internal steps between outputs cannot cover a beat: the integrator gives up.
+    ds = simulate_rd(preset("bull-sperm"), 10.0,
+                     options=SolverOptions(max_steps=3, integrator=integrator), save_every=1.0)
     assert ds.attrs["status"] == "failed"
     assert ds.attrs["failure_reason"]
     assert np.isfinite(ds["gamma"].values).all()
@@ -54,7 +73,7 @@ def test_failure_is_reported_not_raised_by_simulate():
         rd_solver(preset("bull-sperm"), SolverOptions(max_steps=3)).advance(10.0)
 
 
-def test_restart_accepts_bound_fractions_a_tolerance_below_zero():
+def test_restart_accepts_bound_fractions_a_tolerance_below_zero(rd_solver):
     # IDA can leave n± at -1e-9 after a step; a restart or restore from there must work.
     params = preset("notebook")
     solver = rd_solver(params)
