@@ -13,12 +13,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from flagella_gym.analysis.swimming import head_centre, swimming_measures  # noqa: E402
-from flagella_gym.parameters import SwimmerParams, preset  # noqa: E402
+from flagella_gym.parameters import preset  # noqa: E402
 from flagella_gym.simulation import simulate  # noqa: E402
 
 
 def main(out: str = "fig6.png") -> None:
-    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    params = preset("bull-sperm", sp=1.0)
     ds = simulate("chemoeh", params, 60.0)
     m = swimming_measures(ds)
     recent = ds.sel(time=slice(60.0 - 4 * m["period"], None))

@@ -34,34 +34,53 @@ def _emit(summary: dict) -> None:
     print(json.dumps(clean(summary), default=_json_default), flush=True)
 
 
-def _add_motor_args(p: argparse.ArgumentParser) -> None:
+def _add_declared(p: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = (),
+                  preset_sets: frozenset[str] = frozenset()) -> None:
+    """One flag per declared field of the parameter dataclass ``cls``: ``--mu-a`` for
+    ``mu_a``, ``--no-feedback`` for a switch that is on by default; help, valid values and
+    default from the declaration.  Omitted flags parse to None (the declared default, or
+    the preset's value, for the fields in ``preset_sets``, applies)."""
+    from .parameters import declared, valid_values
+    for f in declared(cls):
+        if f.name in skip:
+            continue
+        meta = f.metadata
+        unit = f" {meta['unit']}" if meta["unit"] else ""
+        default = ("default: the preset's" if f.name in preset_sets
+                   else f"default {f.default!r}{unit}")
+        if isinstance(f.default, bool):
+            flag, action = (f"--no-{f.name}", "store_false") if f.default else \
+                (f"--{f.name}", "store_true")
+            p.add_argument(flag.replace("_", "-"), dest=f.name, action=action, default=None,
+                           help=f"{meta['help']} (default {f.default})")
+            continue
+        kind = int if isinstance(f.default, int) else (str if meta["choices"] else float)
+        p.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=kind, default=None,
+                       choices=meta["choices"], metavar=None if meta["choices"] else "X",
+                       help=f"{meta['help']}; {valid_values(f)}, {default}")
+
+
+def _declared_values(args: argparse.Namespace, cls: type) -> dict:
+    """The declared fields of ``cls`` that were given on the command line."""
+    from .parameters import declared
+    return {f.name: getattr(args, f.name) for f in declared(cls)
+            if getattr(args, f.name, None) is not None}
+
+
+def _add_model_args(p: argparse.ArgumentParser, params_type: type) -> None:
+    """--preset and one flag per declared field of ``params_type``."""
     from .parameters import PRESETS
+    preset_sets = frozenset().union(*PRESETS.values())
     p.add_argument("--preset", choices=sorted(PRESETS), default="bull-sperm",
-                   help="start from a named parameter set (default: bull-sperm)")
-    p.add_argument("--mu", type=float, help="shear/bending stiffness ratio μ")
-    p.add_argument("--mu-a", type=float, help="motor activity μa")
-    p.add_argument("--eta", type=float, help="attachment rate η, in (0, 1)")
-    p.add_argument("--zeta", type=float, help="motor drag ζ")
-    p.add_argument("--f-star", type=float, help="detachment force ratio f* (default 2)")
-    p.add_argument("--lam", type=float, help="internal shear friction λ (default 0)")
-    p.add_argument("--curvature", type=float, help="static curvature C (default 0)")
-    p.add_argument("--no-feedback", action="store_true",
-                   help="constant detachment rate (switch sliding control off)")
-
-
-def _add_swimmer_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--sp", type=float, default=1.0, help="sperm number Sp (default 1)")
-    p.add_argument("--head-major", type=float, help="head semi-major axis / L (0.077)")
-    p.add_argument("--head-minor", type=float, help="head semi-minor axis / L (0.048)")
-    p.add_argument("--flagellum-radius", type=float, help="flagellum radius / L (0.003)")
+                   help=f"start from a named parameter set, which sets "
+                        f"{', '.join(sorted(preset_sets))} (default: bull-sperm)")
+    _add_declared(p, params_type, preset_sets=preset_sets)
 
 
 def _add_run_args(p: argparse.ArgumentParser) -> None:
+    from .simulation import SolverOptions
     p.add_argument("--t-end", type=float, default=100.0, help="simulated time, τ (default 100)")
-    p.add_argument("--points", type=int, default=101, help="arclength points (default 101)")
-    p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
-    p.add_argument("--integrator", choices=("bdf", "ida"), default="bdf",
-                   help="compiled BDF (default) or SUNDIALS IDA throughout")
+    _add_declared(p, SolverOptions)
     p.add_argument("--save-every", type=float, default=0.01, help="output interval, τ")
     p.add_argument("--out", help="write the result to this netCDF file")
     p.add_argument("--plot", help="also write kymographs to this PNG")
@@ -71,14 +90,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
 def _model_params(args: argparse.Namespace):
     """MotorParams (rd) or SwimmerParams from the preset and the given options."""
     from .parameters import PRESETS, MotorParams, SwimmerParams
-    values = dict(PRESETS[args.preset])
-    names = ["mu", "mu_a", "eta", "zeta", "f_star", "lam", "curvature"]
-    if args.model != "rd":
-        names += ["sp", "head_major", "head_minor", "flagellum_radius"]
-    values.update({k: getattr(args, k) for k in names if getattr(args, k, None) is not None})
-    if args.no_feedback:
-        values["feedback"] = False
-    return (MotorParams if args.model == "rd" else SwimmerParams)(**values)
+    cls = MotorParams if args.model == "rd" else SwimmerParams
+    return cls(**{**PRESETS[args.preset], **_declared_values(args, cls)})
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -88,7 +101,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .results import save
     from .simulation import SolverOptions, simulate
     params = _model_params(args)
-    options = SolverOptions(points=args.points, rtol=args.rtol, integrator=args.integrator)
+    options = SolverOptions(**_declared_values(args, SolverOptions))
     ds = simulate(args.model, params, args.t_end, options=options, save_every=args.save_every)
     summary = summarize(ds)
     if args.model != "rd" and ds.attrs["status"] == "completed":
@@ -255,6 +268,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .parameters import MotorParams, SwimmerParams
     parser = argparse.ArgumentParser(prog="flagella-gym", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -264,9 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
                        ("chemoeh", "chemoEH free swimmer (full elastohydrodynamics)"),
                        ("decoupled", "RD beat moved as a rigid body by RFT (cheap)")):
         model_parser = sim_models.add_parser(name, help=text)
-        _add_motor_args(model_parser)
-        if name != "rd":
-            _add_swimmer_args(model_parser)
+        _add_model_args(model_parser, MotorParams if name == "rd" else SwimmerParams)
         _add_run_args(model_parser)
         model_parser.set_defaults(func=_cmd_simulate)
 

@@ -17,61 +17,145 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+import numbers
+from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset", "check_range"]
+__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset", "check_range", "Range",
+           "declared", "parameter", "parameter_table", "validate", "valid_values"]
+
+
+def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
+    lo = "-inf" if low is None else f"{low:g}"
+    hi = "inf" if high is None else f"{high:g}"
+    return (f"{'(' if low_open or low is None else '['}{lo}, {hi}"
+            f"{')' if high_open or high is None else ']'}")
 
 
 def check_range(name: str, value: float, *, low: float | None = None, high: float | None = None,
-           low_open: bool = False, high_open: bool = False) -> None:
+                low_open: bool = False, high_open: bool = False) -> None:
     """Raise ``ValueError`` naming ``name`` unless ``value`` lies in the stated range."""
-    lo = "-inf" if low is None else f"{low:g}"
-    hi = "inf" if high is None else f"{high:g}"
-    interval = f"{'(' if low_open or low is None else '['}{lo}, {hi}{')' if high_open or high is None else ']'}"
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if ok and low is not None:
         ok = value > low if low_open else value >= low
     if ok and high is not None:
         ok = value < high if high_open else value <= high
     if not ok:
-        raise ValueError(f"{name} must be a finite number in {interval}, got {value!r}")
+        raise ValueError(f"{name} must be a finite number in "
+                         f"{_interval(low, high, low_open, high_open)}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Range:
+    """The valid values of a declared number; ``high`` may name another field (its value)."""
+
+    low: float | None = None
+    high: float | str | None = None
+    low_open: bool = False
+    high_open: bool = False
+
+    def check(self, name: str, value: float, owner: Any = None) -> None:
+        """ValueError naming ``name`` unless ``value`` is in range (``owner`` resolves a
+        field-named bound)."""
+        high = getattr(owner, self.high) if isinstance(self.high, str) else self.high
+        check_range(name, value, low=self.low, high=high, low_open=self.low_open,
+                    high_open=self.high_open)
+
+    def text(self) -> str:
+        """The interval as text, e.g. ``(0, 1)``; a field-named bound by its name."""
+        if isinstance(self.high, str):
+            lo = "-inf" if self.low is None else f"{self.low:g}"
+            return f"{'(' if self.low_open else '['}{lo}, {self.high}{')' if self.high_open else ']'}"
+        return _interval(self.low, self.high, self.low_open, self.high_open)
+
+
+def parameter(default: Any, help: str, *, unit: str = "", low: float | None = None,
+              high: float | str | None = None, low_open: bool = False,
+              high_open: bool = False, choices: tuple | None = None) -> Any:
+    """A dataclass field declared once: default, help text, unit and valid values.
+
+    The declaration drives validation (:func:`validate`), the command line's flags and help
+    (:mod:`flagella_gym.cli`) and the parameter tables of the docs (:func:`parameter_table`).
+    A bool default declares a switch; an int default an integer in the range; ``choices`` a
+    name from a fixed set.
+    """
+    rng = None if isinstance(default, bool) or choices else Range(low, high, low_open, high_open)
+    return field(default=default, metadata={"help": help, "unit": unit, "range": rng,
+                                            "choices": choices})
+
+
+def declared(cls: type) -> list[dataclasses.Field]:
+    """The declared fields of a parameter dataclass (``cls`` or an instance), in order."""
+    return [f for f in dataclasses.fields(cls) if "help" in f.metadata]
+
+
+def _is_integer(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def validate(obj: Any) -> None:
+    """Check every declared field of ``obj`` against its declaration (ValueError naming the
+    field and what is valid)."""
+    for f in declared(obj):
+        value, rng, choices = getattr(obj, f.name), f.metadata["range"], f.metadata["choices"]
+        if choices:
+            if value not in choices:
+                raise ValueError(f"{f.name} must be one of {choices}, got {value!r}")
+        elif rng is None:
+            if not isinstance(value, bool):
+                raise ValueError(f"{f.name} must be True or False, got {value!r}")
+        elif _is_integer(f.default) and not _is_integer(value):
+            raise ValueError(f"{f.name} must be an integer in {rng.text()}, got {value!r}")
+        else:
+            try:
+                rng.check(f.name, value, obj)
+            except ValueError:
+                if _is_integer(f.default):
+                    raise ValueError(f"{f.name} must be an integer in {rng.text()}, "
+                                     f"got {value!r}") from None
+                raise
+
+
+def valid_values(f: dataclasses.Field) -> str:
+    """What a declared field accepts, as text: a range, the choices or True / False."""
+    if f.metadata["choices"]:
+        return "one of " + ", ".join(map(str, f.metadata["choices"]))
+    rng = f.metadata["range"]
+    if rng is None:
+        return "True / False"
+    return ("integer in " if _is_integer(f.default) else "") + rng.text()
+
+
+def parameter_table(cls: type) -> str:
+    """A Markdown table of ``cls``'s declared fields: name, default, unit, range, meaning."""
+    rows = ["| name | default | unit | valid range | meaning |", "|---|---|---|---|---|"]
+    for f in declared(cls):
+        rows.append(f"| `{f.name}` | {f.default!r} | {f.metadata['unit'] or '–'} | "
+                    f"{valid_values(f)} | {f.metadata['help']} |")
+    return "\n".join(rows)
 
 
 @dataclass(frozen=True)
 class MotorParams:
-    """Parameters of the RD model (head frame).
+    """Parameters of the RD model (head frame); each field's meaning and range is declared
+    with it (see :func:`parameter_table`)."""
 
-    Attributes:
-        mu: shear (nexin) stiffness / bending stiffness, a²KL²/B. Range [0, inf).
-        mu_a: motor activity, aρf0L²/B. Range [0, inf).
-        eta: motor attachment rate π0τ. Range (0, 1).
-        zeta: motor internal drag a/(v0τ). Range (0, inf).
-        f_star: detachment force ratio f0/fc. Range (0, inf).
-        lam: extra internal shear friction λ. Range [0, inf).
-        curvature: static curvature C of the beat (asymmetry). Any finite value.
-        feedback: if False the detachment rate is constant (no sliding control).
-    """
-
-    mu: float = 100.0
-    mu_a: float = 2000.0
-    eta: float = 0.34
-    zeta: float = 0.6
-    f_star: float = 2.0
-    lam: float = 0.0
-    curvature: float = 0.0
-    feedback: bool = True
+    mu: float = parameter(100.0, "shear (nexin) stiffness / bending stiffness, a²KL²/B",
+                          low=0.0)
+    mu_a: float = parameter(2000.0, "motor activity (motor force / bending force), aρf0L²/B",
+                            low=0.0)
+    eta: float = parameter(0.34, "motor attachment rate π0τ", low=0.0, high=1.0,
+                           low_open=True, high_open=True)
+    zeta: float = parameter(0.6, "motor internal drag a/(v0τ)", low=0.0, low_open=True)
+    f_star: float = parameter(2.0, "detachment force ratio f0/fc", low=0.0, low_open=True)
+    lam: float = parameter(0.0, "extra internal shear friction λ", low=0.0)
+    curvature: float = parameter(0.0, "static curvature C of the beat (asymmetry; C > 0 turns "
+                                 "the swimmer clockwise)", unit="1/L")
+    feedback: bool = parameter(True, "sliding feedback: if False the detachment rate is "
+                               "constant (no sliding control)")
 
     def __post_init__(self) -> None:
-        check_range("mu", self.mu, low=0.0)
-        check_range("mu_a", self.mu_a, low=0.0)
-        check_range("eta", self.eta, low=0.0, high=1.0, low_open=True, high_open=True)
-        check_range("zeta", self.zeta, low=0.0, low_open=True)
-        check_range("f_star", self.f_star, low=0.0, low_open=True)
-        check_range("lam", self.lam, low=0.0)
-        check_range("curvature", self.curvature)
-        if not isinstance(self.feedback, bool):
-            raise ValueError(f"feedback must be True or False, got {self.feedback!r}")
+        validate(self)
         if self.mu_a == 0.0 and self.lam == 0.0:
             # With neither motor drag nor internal friction nothing resists shearing, so the
             # shear rate is undetermined (the DAE becomes singular).
@@ -89,34 +173,23 @@ class MotorParams:
 
 @dataclass(frozen=True)
 class SwimmerParams(MotorParams):
-    """Parameters of the free swimmer (chemoEH and decoupled models).
+    """Parameters of the free swimmer (chemoEH and decoupled models): the RD model's plus the
+    hydrodynamics (sperm number, head and flagellum geometry)."""
 
-    Attributes (besides those of :class:`MotorParams`):
-        sp: sperm number L/(Bτ/ξn)^¼, external viscosity. Range (0, inf); 1 is the
-            decoupling region, 0.5 - 10 the paper's range.
-        head_major: head semi-major axis / L (ε). Range (0, 1).
-        head_minor: head semi-minor axis / L (εb). Range (0, head_major).
-        flagellum_radius: flagellum radius / L (εf, in the RFT log factor). Range (0, 0.1).
-    """
-
-    sp: float = 1.0
-    head_major: float = 0.077
-    head_minor: float = 0.048
-    flagellum_radius: float = 0.003
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        check_range("sp", self.sp, low=0.0, low_open=True)
-        check_range("head_major", self.head_major, low=0.0, high=1.0, low_open=True, high_open=True)
-        check_range("head_minor", self.head_minor, low=0.0, high=self.head_major, low_open=True,
-               high_open=True)
-        check_range("flagellum_radius", self.flagellum_radius, low=0.0, high=0.1, low_open=True,
-               high_open=True)
+    sp: float = parameter(1.0, "sperm number L/(Bτ/ξn)^¼, external viscosity (1: the "
+                          "decoupling region; the paper ranges over 0.5–10)",
+                          low=0.0, low_open=True)
+    head_major: float = parameter(0.077, "head semi-major axis ε", unit="L", low=0.0, high=1.0,
+                                  low_open=True, high_open=True)
+    head_minor: float = parameter(0.048, "head semi-minor axis εb", unit="L", low=0.0,
+                                  high="head_major", low_open=True, high_open=True)
+    flagellum_radius: float = parameter(0.003, "flagellum radius εf (in the RFT log factor)",
+                                        unit="L", low=0.0, high=0.1, low_open=True,
+                                        high_open=True)
 
     def motor(self) -> MotorParams:
         """The RD-model part of these parameters."""
-        names = [f.name for f in dataclasses.fields(MotorParams)]
-        return MotorParams(**{n: getattr(self, n) for n in names})
+        return MotorParams(**{f.name: getattr(self, f.name) for f in declared(MotorParams)})
 
 
 #: The paper's fitted sets (Table 1 means) and the notebook's example.
@@ -128,8 +201,35 @@ PRESETS: dict[str, dict[str, float]] = {
 }
 
 
-def preset(name: str, **changes: Any) -> MotorParams:
-    """A :class:`MotorParams` for a named preset (``PRESETS``), with optional changes."""
+_SWIMMER_ONLY = {f.name for f in declared(SwimmerParams)} - {f.name for f in declared(MotorParams)}
+
+
+def preset(name: str, *, swimmer: bool = False, **changes: Any) -> MotorParams:
+    """A named parameter set (``PRESETS``) with optional changes: :class:`MotorParams`, or
+    :class:`SwimmerParams` if ``swimmer`` or a swimmer field (e.g. ``sp``) is given."""
     if name not in PRESETS:
         raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {name!r}")
-    return MotorParams(**{**PRESETS[name], **changes})
+    cls = SwimmerParams if swimmer or _SWIMMER_ONLY & set(changes) else MotorParams
+    return cls(**{**PRESETS[name], **changes})
+
+
+def documentation() -> str:
+    """The parameter tables of ``docs/parameters.md`` (regenerate it with the command in
+    :data:`REGENERATE_DOCS`)."""
+    from .simulation import SolverOptions
+    motor_names = [f.name for f in declared(MotorParams)]
+    swimmer = "\n".join(line for line in parameter_table(SwimmerParams).splitlines()
+                        if not any(line.startswith(f"| `{n}` ") for n in motor_names))
+    return "\n\n".join([
+        "# Parameters\n\nGenerated from the declarations in `flagella_gym/parameters.py` and "
+        f"`flagella_gym/simulation.py` (`{REGENERATE_DOCS}`); the same declarations validate "
+        "the values and make the command line's flags. Units: lengths in L (flagellum length), "
+        "time in τ; see `docs/model.md`.",
+        "## `MotorParams` (the RD model)", parameter_table(MotorParams),
+        "## `SwimmerParams` (adds to `MotorParams`)", swimmer,
+        "## `SolverOptions`", parameter_table(SolverOptions)]) + "\n"
+
+
+#: The shell command that rewrites docs/parameters.md from the declarations.
+REGENERATE_DOCS = ('python -c "from flagella_gym.parameters import documentation; '
+                   'print(documentation(), end=\'\')" > docs/parameters.md')

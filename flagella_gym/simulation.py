@@ -19,8 +19,8 @@ from .numerics.bdf import BDFHistory, BDFSolver
 from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver
 from .numerics.solver import SolverFailure
-from .parameters import MotorParams, SwimmerParams, check_range
-from .physics import chemoeh, rd
+from .parameters import MotorParams, SwimmerParams, check_range, parameter, validate
+from .physics import chemoeh
 from .physics.decoupled import body_vector, body_velocity, pose_step
 from .results import make_dataset
 
@@ -30,42 +30,32 @@ __all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """Discretisation and tolerances.
+    """Discretisation and tolerances; each field's meaning and valid values are declared with
+    it (:func:`~flagella_gym.parameters.parameter_table`).
 
-    Attributes:
-        points: arclength nodes m (≥ 5); the paper uses 101.
-        rtol: relative tolerance, (0, 0.1).
-        atol_shape: absolute tolerance on angles γ, θ (rad).
-        atol_motors: absolute tolerance on the bound fractions n± (which range over
-            ~1e-3 … 0.5); tighter values cost steps without changing the limit cycle
-            (measured at the bull-sperm set: R² > 0.999999 against rtol 1e-9 references).
-        atol_forces: absolute tolerance on algebraic unknowns (internal forces N, T and the
-            chemoEH auxiliaries); they are excluded from the error test, so this only sets
-            how tightly Newton converges them.
-        max_steps: internal steps allowed between two outputs.
-        integrator: "bdf" (compiled variable-order BDF, :mod:`flagella_gym.numerics.bdf`;
-            hands the rare sub-resolution transients to IDA) or "ida" (SUNDIALS IDA
-            throughout).  Same residuals, bands and tolerances.
+    The motors' tolerance: tighter values than the default cost steps without changing the
+    limit cycle (measured at the bull-sperm set: R² > 0.999999 against rtol 1e-9 references).
+    The algebraic unknowns are excluded from the error test, so ``atol_forces`` only sets how
+    tightly Newton converges them.
     """
 
-    points: int = 101
-    rtol: float = 1e-6
-    atol_shape: float = 1e-8
-    atol_motors: float = 1e-6
-    atol_forces: float = 1e-6
-    max_steps: int = 200_000
-    integrator: str = "bdf"
+    points: int = parameter(101, "arclength nodes m (the paper uses 101)", low=5)
+    rtol: float = parameter(1e-6, "relative tolerance", low=0.0, high=0.1, low_open=True,
+                            high_open=True)
+    atol_shape: float = parameter(1e-8, "absolute tolerance on the angles γ, θ", unit="rad",
+                                  low=0.0, low_open=True)
+    atol_motors: float = parameter(1e-6, "absolute tolerance on the bound fractions n± "
+                                   "(which range over ~1e-3 … 0.5)", low=0.0, low_open=True)
+    atol_forces: float = parameter(1e-6, "absolute tolerance (Newton's) on the algebraic "
+                                   "unknowns: internal forces N, T and chemoEH's auxiliaries",
+                                   low=0.0, low_open=True)
+    max_steps: int = parameter(200_000, "internal steps allowed between two outputs", low=1)
+    integrator: str = parameter("bdf", "compiled variable-order BDF (hands the rare "
+                                "sub-resolution transients to IDA) or SUNDIALS IDA throughout",
+                                choices=("bdf", "ida"))
 
     def __post_init__(self) -> None:
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {tuple(INTEGRATORS)}, "
-                             f"got {self.integrator!r}")
-        if not isinstance(self.points, (int, np.integer)) or self.points < 5:
-            raise ValueError(f"points must be an integer in [5, inf), got {self.points!r}")
-        check_range("rtol", self.rtol, low=0.0, high=0.1, low_open=True, high_open=True)
-        check_range("atol_shape", self.atol_shape, low=0.0, low_open=True)
-        check_range("atol_motors", self.atol_motors, low=0.0, low_open=True)
-        check_range("atol_forces", self.atol_forces, low=0.0, low_open=True)
+        validate(self)
 
     def replace(self, **changes) -> "SolverOptions":
         return replace(self, **changes)

@@ -65,7 +65,7 @@ def test_band_lu_keeps_an_adequate_diagonal_pivot():
 
 
 def _beating(model: str, points: int = 12) -> Simulation:
-    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    params = preset("bull-sperm", sp=1.0)
     sim = Simulation(model, params if model == "chemoeh" else preset("bull-sperm"),
                      SolverOptions(points=points))
     sim.advance(3.0)            # a beating state: every coupling active
@@ -192,7 +192,7 @@ def test_snapshot_inside_an_ida_window_changes_nothing():
 
 @pytest.mark.parametrize("model", ["decoupled", "chemoeh"])
 def test_advance_all_matches_lone_simulations_bit_for_bit(model):
-    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    params = preset("bull-sperm", sp=1.0)
     options = SolverOptions(points=31)
     starts = []
     for k in range(3):

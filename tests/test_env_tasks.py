@@ -58,6 +58,12 @@ def test_point_source_progress_reward_and_success_bonus():
     assert reward == pytest.approx(progress + 10.0, rel=1e-9)
     assert info["reward_terms"] == pytest.approx({"progress": progress, "bonus": 10.0,
                                                   "energy": 0.0})
+    # 0.6 L away: still outside after one step (~0.014 L): no bonus, not terminated
+    env = _make(CHEMOTAXIS, source_distance=(0.6, 0.6))
+    env.reset(seed=2)
+    _, reward, terminated, _, info = env.step(np.zeros(2))
+    assert 0.5 < info["distance_to_source"] and not terminated
+    assert reward == pytest.approx(0.6 - info["distance_to_source"], rel=1e-9)
 
 
 def test_leaving_the_domain_truncates():

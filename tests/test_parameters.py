@@ -48,3 +48,57 @@ def test_solver_options_validation():
         SolverOptions(points=3)
     with pytest.raises(ValueError, match="rtol"):
         SolverOptions(rtol=0.5)
+
+
+def test_cli_flags_and_help_come_from_the_declarations():
+    """Every declared field of the model's parameters and of SolverOptions is a flag of
+    `simulate MODEL`, with its declared help and valid values; a given flag reaches the
+    parameters; a field declared on a new class makes its own flag."""
+    import argparse
+    import dataclasses
+
+    from flagella_gym.cli import _add_declared, _model_params, build_parser
+    from flagella_gym.parameters import declared, parameter, valid_values
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    simulate = next(a for a in subparsers.choices["simulate"]._actions
+                    if isinstance(a, argparse._SubParsersAction))
+    for model, cls in (("rd", MotorParams), ("chemoeh", SwimmerParams),
+                       ("decoupled", SwimmerParams)):
+        actions = {a.dest: a for a in simulate.choices[model]._actions}
+        for f in declared(cls) + declared(SolverOptions):
+            action = actions[f.name]
+            assert f.metadata["help"] in action.help
+            assert isinstance(f.default, bool) or valid_values(f) in action.help
+            flag = f"--{'no-' if f.default is True else ''}{f.name.replace('_', '-')}"
+            assert flag in action.option_strings
+        if cls is MotorParams:
+            assert "sp" not in actions
+    args = parser.parse_args(["simulate", "decoupled", "--preset", "mbo2", "--head-minor",
+                              "0.03", "--no-feedback", "--points", "31"])
+    params = _model_params(args)
+    assert (params.mu_a, params.head_minor, params.feedback) == (490.0, 0.03, False)
+
+    @dataclasses.dataclass(frozen=True)
+    class Extra:
+        drag_ratio: float = parameter(0.5, "a new declared number", low=0.0, high=1.0)
+    p = argparse.ArgumentParser()
+    _add_declared(p, Extra)
+    assert p.parse_args(["--drag-ratio", "0.25"]).drag_ratio == 0.25
+    help_text = next(a.help for a in p._actions if a.dest == "drag_ratio")
+    assert help_text == "a new declared number; [0, 1], default 0.5"
+
+
+def test_the_docs_parameter_tables_are_the_declarations():
+    from pathlib import Path
+
+    from flagella_gym.parameters import REGENERATE_DOCS, documentation
+    path = Path(__file__).parents[1] / "docs" / "parameters.md"
+    assert path.read_text() == documentation(), f"regenerate it: {REGENERATE_DOCS}"
+
+
+def test_presets_with_a_swimmers_sp_in_one_call():
+    assert preset("bull-sperm", sp=2.0) == SwimmerParams(mu=100.0, mu_a=2000.0, eta=0.34,
+                                                         zeta=0.6, sp=2.0)
+    assert isinstance(preset("mbo2", swimmer=True), SwimmerParams)
+    assert type(preset("mbo2", mu_a=500.0)) is MotorParams

@@ -111,9 +111,9 @@ def test_recording_in_two_async_workers_writes_two_valid_files(tmp_path):
 
 
 def test_simulation_result_recording(tmp_path):
-    from flagella_gym.parameters import SwimmerParams, preset
+    from flagella_gym.parameters import preset
     from flagella_gym.simulation import SolverOptions, simulate
-    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    params = preset("bull-sperm", sp=1.0)
     ds = simulate("decoupled", params, 2.0, options=SolverOptions(points=31), save_every=0.1)
     path = record_result(ds, str(tmp_path / "sim.rrd"), max_frames=10)
     _verify(path)

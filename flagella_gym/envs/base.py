@@ -41,7 +41,7 @@ OBS_BOUND = 5.0
 
 def default_params() -> SwimmerParams:
     """The bull-sperm set at Sp = 1 (the paper's decoupling region)."""
-    return SwimmerParams(**preset("bull-sperm").as_dict(), sp=1.0)
+    return preset("bull-sperm", sp=1.0)
 
 
 class SwimmerEnv(gym.Env):

@@ -7,7 +7,6 @@ head and path.
 
 from __future__ import annotations
 
-import numpy as np
 import rerun as rr
 import xarray as xr
 
