@@ -9,8 +9,9 @@ Accepted layouts (arclength normalised to s ∈ [0, 1], base at s = 0; angles in
   arrays or cell arrays with one cell per cell/sperm (pick with ``cell``, 0-based) -- sampled at
   ``fps`` frames per second.  3D data are projected onto their beat plane (the two leading
   principal axes of all points), then ψ = atan2(dv/ds, du/ds) on a uniform arclength grid.
-* NPZ first mode: ``mode_real`` and ``mode_imag`` (or ``amplitude`` and ``phase``), optional
-  ``s`` and ``omega`` (rad/s).
+* NPZ first mode: ``mode`` (complex), or ``mode_real`` and ``mode_imag``, or ``amplitude`` and
+  ``phase``; optional ``s``, ``omega`` (rad/s) and ``omega_bar`` (ξn ω L⁴/κ, for the linear
+  response models of :mod:`.linear_response`).
 * CSV first mode: header ``s,amplitude,phase``.
 """
 
@@ -24,7 +25,9 @@ import numpy as np
 from .modes import fundamental_mode
 
 __all__ = ["Waveform", "ModeData", "load_waveform", "load_mode", "centreline_angles",
-           "beat_plane_projection"]
+           "beat_plane_projection", "DATA_EXTENSIONS", "data_files"]
+
+DATA_EXTENSIONS = (".npz", ".csv", ".mat")
 
 
 @dataclass(frozen=True)
@@ -38,11 +41,13 @@ class Waveform:
 
 @dataclass(frozen=True)
 class ModeData:
-    """A first Fourier mode (complex, (m,)) on ``s``; ``omega`` in rad/s (NaN if unknown)."""
+    """A first Fourier mode (complex, (m,)) on ``s``; ``omega`` in rad/s (NaN if unknown);
+    ``omega_bar`` = ξn ω L⁴/κ if the file states it (NaN otherwise)."""
 
     mode: np.ndarray
     s: np.ndarray
     omega: float
+    omega_bar: float = float("nan")
 
     def on(self, s: np.ndarray) -> np.ndarray:
         """The mode interpolated (real and imaginary parts) onto the grid ``s``."""
@@ -122,21 +127,59 @@ def _header_rows(path: str) -> int:
         return 1
 
 
+def _mode_from_npz(path: str, data) -> ModeData:
+    """A first-mode NPZ (``data`` an open NpzFile) in any of the layouts of the docstring."""
+    keys = set(data.files)
+    if "mode" in keys:
+        mode = np.asarray(data["mode"])
+    elif {"mode_real", "mode_imag"} <= keys:
+        mode = data["mode_real"] + 1j * data["mode_imag"]
+    elif {"amplitude", "phase"} <= keys:
+        mode = data["amplitude"] * np.exp(1j * data["phase"])
+    else:
+        raise ValueError(f"{path}: an NPZ needs psi (waveform) or a first mode: mode (complex), "
+                         f"mode_real + mode_imag, or amplitude + phase; found {sorted(keys)}")
+    mode = np.asarray(mode, complex).ravel()
+    s = np.asarray(data["s"], float).ravel() if "s" in keys else np.linspace(0.0, 1.0, mode.size)
+    if s.shape != mode.shape or mode.size < 2:
+        raise ValueError(f"{path}: mode and s must be 1D of equal length >= 2, got "
+                         f"{mode.shape} and {s.shape}")
+    omega = float(data["omega"]) if "omega" in keys else float("nan")
+    omega_bar = float(data["omega_bar"]) if "omega_bar" in keys else float("nan")
+    return ModeData(mode, s, omega, omega_bar)
+
+
+def data_files(paths: list[str]) -> list[str]:
+    """``paths`` with every folder replaced by its data files (sorted, by extension in
+    :data:`DATA_EXTENSIONS`); a missing path or an empty folder is an error naming it."""
+    out: list[str] = []
+    for path in paths:
+        if os.path.isdir(path):
+            found = sorted(os.path.join(path, f) for f in os.listdir(path)
+                           if os.path.splitext(f)[1].lower() in DATA_EXTENSIONS)
+            if not found:
+                raise ValueError(f"DATA: folder {path!r} holds no {'/'.join(DATA_EXTENSIONS)} "
+                                 "file")
+            out.extend(found)
+        elif os.path.isfile(path):
+            out.append(path)
+        else:
+            raise ValueError(f"DATA: no such file or folder {path!r}")
+    return out
+
+
 def load_mode(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> ModeData:
     """The first Fourier mode of a data file: computed from a waveform, or read from a
-    first-mode file (NPZ with ``mode_real``/``amplitude``, CSV with ``s,amplitude,phase``)."""
+    first-mode file (NPZ with ``mode``, ``mode_real``/``amplitude``, CSV with
+    ``s,amplitude,phase``)."""
+    if not os.path.isfile(path):
+        raise ValueError(f"DATA: no such file {path!r}")
     ext = os.path.splitext(path)[1].lower()
     if ext == ".npz":
         with np.load(path) as data:
             keys = set(data.files)
             if "psi" not in keys:
-                if {"mode_real", "mode_imag"} <= keys:
-                    mode = data["mode_real"] + 1j * data["mode_imag"]
-                else:
-                    mode = data["amplitude"] * np.exp(1j * data["phase"])
-                s = data["s"] if "s" in keys else np.linspace(0.0, 1.0, mode.size)
-                omega = float(data["omega"]) if "omega" in keys else float("nan")
-                return ModeData(np.asarray(mode, complex), np.asarray(s, float), omega)
+                return _mode_from_npz(path, data)
     if ext == ".csv" and _header_rows(path):
         with open(path) as f:
             header = [h.strip() for h in f.readline().split(",")]
