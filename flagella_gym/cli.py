@@ -1,4 +1,5 @@
-"""Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | train | evaluate | bench``.
+"""Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
+evaluate | bench``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -182,26 +183,74 @@ def _cmd_bench_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit_inputs(args: argparse.Namespace) -> tuple[list[str], list[str] | None]:
+    """The data files (folders expanded) and the sweep stores of ``fit`` / ``compare``,
+    checked: a store must exist, ``--max-evaluations`` must be positive."""
+    from .analysis.waveforms import data_files
+    files = data_files(args.data)
+    for store in args.sweep or []:
+        if not os.path.isdir(os.path.join(store, "records")):
+            raise ValueError(f"sweep: no sweep store at {store!r} (run `flagella-gym sweep`)")
+    if args.max_evaluations < 1:
+        raise ValueError(f"max-evaluations must be an integer in [1, inf), got "
+                         f"{args.max_evaluations}")
+    if args.omega_bar is not None and not (math.isfinite(args.omega_bar) and args.omega_bar > 0):
+        raise ValueError(f"omega-bar must be a finite number in (0, inf), got {args.omega_bar}")
+    return files, args.sweep
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from .analysis.fitting import fit
-    from .analysis.waveforms import load_mode
-    from .sweeps import SweepStore
-    if not os.path.isdir(args.sweep):
-        raise ValueError(f"sweep: no sweep store at {args.sweep!r} (run `flagella-gym sweep`)")
-    data = load_mode(args.data, cell=args.cell, fps=args.fps)
-    result = fit(data, SweepStore(args.sweep), refine_fit=args.refine,
-                 max_evaluations=args.max_evaluations)
-    summary = {"params": result.params, "r2": result.r2, "epsilon": result.epsilon,
-               "tau_seconds": result.tau_seconds, "data_frequency_hz": data.omega / 2 / math.pi,
-               "grid_best": result.grid_best, "refined": args.refine,
-               "evaluations": result.evaluations}
+    from .analysis.batch_fit import batch_summary, fit_cells, write_csv
+    files, stores = _fit_inputs(args)
+    if args.model == "rd" and not stores:
+        raise ValueError("sweep: --sweep STORE is required for --model rd (the linear models "
+                         "need none)")
+    log = (lambda *_: None) if args.json else print
+    cells = fit_cells(files, args.model, stores, refine_fit=args.refine,
+                      max_evaluations=args.max_evaluations, omega_bar=args.omega_bar,
+                      cell=args.cell, fps=args.fps, log=log)
+    summary = cells[0].summary if len(cells) == 1 else batch_summary(cells)
+    if args.csv:
+        summary["csv"] = write_csv([c.summary for c in cells], args.csv)
     if args.plot:
-        from .plotting import plot_fit
-        title = ", ".join(f"{k} = {v:.4g}" for k, v in result.params.items())
-        plot_fit(data.on(result.s), result.s, result.model_mode, args.plot,
-                 title=f"{title}; R² = {result.r2:.3f}")
-        summary["plot"] = os.path.abspath(args.plot)
+        if len(cells) == 1 and args.model == "rd":
+            from .plotting import plot_fit
+            c = cells[0]
+            title = ", ".join(f"{k} = {c.summary[k]:.4g}" for k in ("mu", "mu_a", "eta", "zeta"))
+            plot_fit(c.data_mode, c.s, c.fit_mode, args.plot,
+                     title=f"{title}; R² = {c.summary['r2']:.3f}")
+            summary["plot"] = os.path.abspath(args.plot)
+        else:
+            from .analysis.fit_figures import plot_cells
+            summary["plot"] = plot_cells(cells, args.plot, title=f"{args.model} fits")
+    if not args.json and len(cells) > 1:
+        mean, sd = summary["mean"], summary["sd"]
+        print(f"{len(cells)} cells, {args.model}: " + ", ".join(
+            f"{k} {mean[k]:.4g} ± {sd[k]:.2g}" for k in mean
+            if mean[k] is not None and sd[k] is not None))
     _emit(summary)
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import time
+    from .analysis.batch_fit import comparison_table, compare_models, format_comparison, write_csv
+    files, stores = _fit_inputs(args)
+    start = time.perf_counter()
+    fits = compare_models(files, stores, refine_fit=args.refine,
+                          max_evaluations=args.max_evaluations, omega_bar=args.omega_bar,
+                          cell=args.cell, fps=args.fps,
+                          log=(lambda *_: None) if args.json else print)
+    table = comparison_table(fits)
+    if args.csv:
+        table["csv"] = write_csv(table["cells"], args.csv)
+    if args.plot:
+        from .analysis.fit_figures import plot_comparison
+        table["plot"] = plot_comparison(fits, args.plot, title="RD vs linear response models")
+    table["wall_time_s"] = time.perf_counter() - start
+    if not args.json:
+        print(format_comparison(table))
+    _emit(table)
     return 0
 
 
@@ -252,6 +301,26 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         plot_evaluation(results, args.plot, title=f"{args.model}, {args.episodes} seeds")
     _emit(table)
     return 0
+
+
+def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> None:
+    p.add_argument("data", nargs="+", metavar="DATA",
+                   help="waveforms (.npz/.csv/.mat), first-mode files, or folders of them; "
+                   "layouts in flagella_gym/analysis/waveforms.py")
+    p.add_argument("--sweep", action="append", required=sweep_required, metavar="STORE",
+                   help="store of an RD sweep; repeat for several (e.g. μ = 10 and 100): the "
+                   "best over all is taken")
+    p.add_argument("--refine", action="store_true",
+                   help="RD: Nelder–Mead over μa, η, ζ from the grid best (never worse)")
+    p.add_argument("--max-evaluations", type=int, default=30,
+                   help="RD refinement: simulations per cell (default 30)")
+    p.add_argument("--omega-bar", type=float, help="linear models: ω̄ = ξn ω L⁴/κ of every "
+                   "cell (default: the file's omega_bar, else fitted in [1, 1e4])")
+    p.add_argument("--cell", type=int, default=0, help="MAT cell array index (0-based)")
+    p.add_argument("--fps", type=float, default=90.0, help="MAT frame rate (frames/s)")
+    p.add_argument("--json", action="store_true", help="print only the JSON summary")
+    p.add_argument("--csv", help="write the per-cell table to this CSV")
+    p.add_argument("--plot", help="write data vs fit modes (and parameters) to this PNG")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -315,16 +384,18 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("file", help=".rrd file written by simulate --rerun, demo or RecordEpisode")
     view.set_defaults(func=_cmd_view)
 
-    fitp = sub.add_parser("fit", help="fit a measured beat: rank an RD sweep by R², refine")
-    fitp.add_argument("data", help="waveform (.npz/.csv/.mat) or first-mode file; layouts in "
-                      "flagella_gym/analysis/waveforms.py")
-    fitp.add_argument("--sweep", required=True, help="store of an RD sweep")
-    fitp.add_argument("--refine", action="store_true", help="Nelder–Mead over μa, η, ζ")
-    fitp.add_argument("--max-evaluations", type=int, default=30)
-    fitp.add_argument("--cell", type=int, default=0, help="MAT cell array index (0-based)")
-    fitp.add_argument("--fps", type=float, default=90.0, help="MAT frame rate (frames/s)")
-    fitp.add_argument("--plot", help="write data vs fit PNG")
+    fitp = sub.add_parser("fit", help="fit measured beats: RD (rank sweeps by R², refine) or "
+                          "a linear response model; one cell or a table of several")
+    _add_fit_args(fitp)
+    fitp.add_argument("--model", choices=("rd", "linear-sliding", "linear-curvature"),
+                      default="rd", help="RD sweep fit (default) or a linear response model "
+                      "(Sartori et al. 2016; docs/linear-models.md)")
     fitp.set_defaults(func=_cmd_fit)
+
+    cmp_ = sub.add_parser("compare", help="RD vs linear sliding and curvature control: "
+                          "mean ± sd of R² over cells (paper Fig. 7)")
+    _add_fit_args(cmp_, sweep_required=True)
+    cmp_.set_defaults(func=_cmd_compare)
 
     tr = sub.add_parser("train", help="train an SB3 agent (PPO by default) on Chemotaxis-v0")
     tr.add_argument("--out", default="runs/chemotaxis-ppo", help="run folder (resumes if present)")

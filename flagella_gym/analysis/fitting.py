@@ -9,6 +9,7 @@ and the fit gives τ in seconds as ω_model / ω_data.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -19,7 +20,8 @@ from ..parameters import MotorParams
 from .modes import r_squared
 from .waveforms import ModeData
 
-__all__ = ["FitResult", "RunSettings", "rank_sweep", "refine", "fit"]
+__all__ = ["FitResult", "RunSettings", "SweepModes", "load_sweep_modes", "rank_sweep", "refine",
+           "fit"]
 
 
 @dataclass
@@ -38,23 +40,61 @@ class FitResult:
     evaluations: int = 0
 
 
+@dataclass(frozen=True)
+class SweepModes:
+    """The fundamental modes of the completed runs of one or several RD sweep stores, read
+    once (a batch fit ranks every cell against them): ``entries`` hold run_id, store (path),
+    the run's parameters, omega, and the arrays ``s``, ``mode``."""
+
+    entries: tuple[dict, ...]
+    stores: tuple[str, ...]
+
+
+def load_sweep_modes(stores) -> SweepModes:
+    """Read the modes of ``stores`` (a :class:`SweepStore`, a path, or a list of either)."""
+    from ..sweeps import SweepStore
+    if isinstance(stores, SweepModes):
+        return stores
+    if isinstance(stores, (str, SweepStore)):
+        stores = [stores]
+    entries, paths = [], []
+    for store in stores:
+        if isinstance(store, str):
+            if not os.path.isdir(os.path.join(store, "records")):
+                raise ValueError(f"sweep: no sweep store at {store!r} (run `flagella-gym sweep`)")
+            store = SweepStore(store)
+        paths.append(store.path)
+        for record in store.records():
+            if record.get("status") != "completed" or record.get("model", "rd") != "rd":
+                continue
+            try:
+                m = store.mode(record["run_id"])
+            except FileNotFoundError:  # no beat at this grid point
+                continue
+            entries.append({"run_id": record["run_id"], "store": store.path,
+                            "omega": float(m["omega"]), "s": m["s"], "mode": m["mode"],
+                            **{k: record[k] for k in _PARAM_KEYS if k in record}})
+    if not entries:
+        raise ValueError(f"sweep: no completed RD run with a beat in {paths}")
+    return SweepModes(tuple(entries), tuple(paths))
+
+
+_PARAM_KEYS = ("mu", "mu_a", "eta", "zeta", "f_star")
+
+
 def rank_sweep(data: ModeData, store, top: int = 10) -> list[dict]:
-    """Completed runs of an RD sweep ``store`` (:class:`SweepStore`) sorted by R² (best first):
-    dicts with run_id, r2, mu, mu_a, eta, zeta, omega."""
+    """Completed runs of the RD sweep(s) ``store`` (see :func:`load_sweep_modes`) sorted by R²
+    (best first): dicts with run_id, store, r2, mu, mu_a, eta, zeta, omega."""
+    sweep = load_sweep_modes(store)
+    on_grid: dict[bytes, np.ndarray] = {}   # the data interpolated once per arclength grid
     ranked = []
-    for record in store.records():
-        if record.get("status") != "completed":
-            continue
-        try:
-            m = store.mode(record["run_id"])
-        except FileNotFoundError:  # no beat at this grid point
-            continue
-        ranked.append({"run_id": record["run_id"], "r2": r_squared(data.on(m["s"]), m["mode"]),
-                       "omega": float(m["omega"]),
-                       **{k: record[k] for k in ("mu", "mu_a", "eta", "zeta", "f_star")
-                          if k in record}})
-    if not ranked:
-        raise ValueError(f"sweep store {store.path!r} holds no completed run with a beat")
+    for e in sweep.entries:
+        key = e["s"].tobytes()
+        if key not in on_grid:
+            on_grid[key] = data.on(e["s"])
+        ranked.append({"run_id": e["run_id"], "store": e["store"],
+                       "r2": r_squared(on_grid[key], e["mode"]), "omega": e["omega"],
+                       **{k: e[k] for k in _PARAM_KEYS if k in e}})
     ranked.sort(key=lambda r: -r["r2"])
     return ranked[:top]
 
@@ -115,14 +155,22 @@ def refine(data: ModeData, start: dict, run: RunSettings, max_evaluations: int =
 
 def fit(data: ModeData, store, refine_fit: bool = False, max_evaluations: int = 30,
         log: Callable[[str], None] = print) -> FitResult:
-    """Rank the sweep in ``store`` against ``data``, optionally refine from the best point."""
+    """Rank the sweep(s) in ``store`` (one store, several, or preloaded :class:`SweepModes`:
+    the best over all is taken) against ``data``; optionally refine from the best point at its
+    μ, with at most ``max_evaluations`` simulations, keeping the grid point if none is better."""
     from ..physics.stability import bifurcation_parameter
-    ranking = rank_sweep(data, store)
+    from ..sweeps import SweepStore
+    if not isinstance(max_evaluations, int) or max_evaluations < 1:
+        raise ValueError(f"max_evaluations must be an integer in [1, inf), got "
+                         f"{max_evaluations!r}")
+    sweep = load_sweep_modes(store)
+    ranking = rank_sweep(data, sweep)
     best = ranking[0]
-    record = store.record(best["run_id"])
+    best_store = SweepStore(best["store"])
+    record = best_store.record(best["run_id"])
     run = RunSettings(float(record["t_end"]), int(record["points"]),
                       float(record.get("rtol", 1e-6)), float(record.get("save_every", 0.01)))
-    mode = store.mode(best["run_id"])
+    mode = best_store.mode(best["run_id"])
     chosen = {"params": {k: best[k] for k in ("mu", "mu_a", "eta", "zeta") if k in best},
               "r2": best["r2"], "mode": mode["mode"], "omega": best["omega"]}
     evaluations = 0
@@ -132,7 +180,7 @@ def fit(data: ModeData, store, refine_fit: bool = False, max_evaluations: int = 
         if r2 >= best["r2"]:
             chosen = {"params": {k: refined[k] for k in ("mu", "mu_a", "eta", "zeta")},
                       "r2": r2, "mode": refined["mode"], "omega": refined["omega"]}
-    params = MotorParams(**chosen["params"])
+    params = MotorParams(**chosen["params"], f_star=best.get("f_star", 2.0))
     tau = chosen["omega"] / data.omega if math.isfinite(data.omega) else math.nan
     return FitResult(params=chosen["params"], r2=float(chosen["r2"]),
                      epsilon=float(bifurcation_parameter(params)), tau_seconds=float(tau),

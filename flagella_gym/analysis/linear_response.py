@@ -32,7 +32,7 @@ from scipy.optimize import minimize
 from .modes import r_squared
 from .waveforms import ModeData
 
-__all__ = ["LINEAR_MODELS", "OMEGA_BAR_RANGE", "characteristic_roots", "boundary_matrix", "mode_shape",
+__all__ = ["LINEAR_MODELS", "OMEGA_BAR_RANGE", "K_MAX", "characteristic_roots", "boundary_matrix", "mode_shape",
            "LinearMode", "linear_mode", "amplitude_r_squared", "LinearFit", "fit_linear",
            "omega_bar_from"]
 
@@ -42,7 +42,7 @@ OMEGA_BAR_RANGE = (1.0, 1.0e4)
 # Search box of the two response parameters (dimensionless); the article's wild-type fits lie
 # well inside (sliding χ ≈ −12.5 − 1.1i, curvature χ ≈ 20, β ≈ −8.6i).
 _BOX = {"sliding": ((-400.0, 0.0), (-400.0, 0.0)),
-        "curvature": ((0.0, 400.0), (-150.0, 150.0))}
+        "curvature": ((0.0, 400.0), (-60.0, 60.0))}
 
 
 def omega_bar_from(omega_rad_s: float, length_um: float, kappa_pn_um2: float = 580.0,
@@ -55,6 +55,14 @@ def omega_bar_from(omega_rad_s: float, length_um: float, kappa_pn_um2: float = 5
 def characteristic_roots(chi: complex, beta: complex, omega_bar: complex) -> np.ndarray:
     """The four roots k of k⁴ − β k³ − χ k² + i ω̄ = 0, shape (4,) complex."""
     return np.roots([1.0, -beta, -chi, 0.0, 1j * omega_bar])
+
+
+# Modes may not vary faster than |k| = K_MAX (about five wavelengths per length; measured beats
+# have one or two, and the article's fits |k| ≈ 10) nor faster than the data's grid resolves,
+# |k| Δs ≤ π/2 (four points per wavelength or e-fold): otherwise a short wave bends the fit
+# through the noise.
+K_MAX = 30.0
+_RESOLUTION = math.pi / 2
 
 
 def _basis(k: np.ndarray) -> np.ndarray:
@@ -158,12 +166,16 @@ class LinearFit:
 def _score(model: str, target: np.ndarray, s: np.ndarray, p1: float, p2: float,
            omega_bar: float) -> tuple[float, float]:
     """R² of the closure's mode at (p1, p2, ω̄) and how active its base is:
-    (max(0, −Re χb) + max(0, −Im χb)) / |χb|, 0 for a passive base; (−inf, inf) outside the box."""
+    (max(0, −Re χb) + max(0, −Im χb)) / |χb|, 0 for a passive base; (−inf, inf) outside the box
+    or for a short-wave mode (a root with |k| > K_MAX or |k| Δs > π/2)."""
     (lo1, hi1), (lo2, hi2) = _BOX[model]
     if not (lo1 <= p1 <= hi1 and lo2 <= p2 <= hi2):
         return -math.inf, math.inf
     chi, beta = _responses(model, p1, p2)
     mode = linear_mode(chi, beta, omega_bar, s)
+    k_max = np.abs(mode.roots).max()
+    if k_max > K_MAX or k_max * np.diff(s).max() > _RESOLUTION:
+        return -math.inf, math.inf   # short waves: they would fit the noise, not the beat
     cb = mode.chi_b
     if not (math.isfinite(cb.real) and math.isfinite(cb.imag)):
         return -math.inf, math.inf
