@@ -85,6 +85,8 @@ def run_runs(runs: list[Run], store_path: str, scheduler: str | None = None,
                     record = {**run.record_stub(), "status": "failed",
                               "failure_reason": f"worker: {type(exc).__name__}: {exc}"}
                 store.write_record(record)
+        # a worker killed while writing leaves a temporary file; every task is settled now
+        store.remove_stale_temporaries()
     all_records = store.records()
     summary = store.write_summary(all_records)
     ids = {r.run_id for r in runs}
