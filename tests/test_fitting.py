@@ -156,3 +156,19 @@ def test_bad_fit_input_is_one_line_and_exit_2(argv, message, cells, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_a_waveform_is_fitted_relative_to_its_base(tmp_path):
+    # The paper's γ_exp = θ − θ(s₀): a rotation of the whole cell, θ(0, t) = 0.3 sin(2ωt), must
+    # not change the mode; the mode of 0.4 cos(ωt − 5s) − 0.4 cos(ωt) is 0.2 (e^{−5is} − 1).
+    from flagella_gym.analysis.waveforms import load_mode
+    s = np.linspace(0.0, 1.0, 41)
+    t = np.arange(4000) * 0.01
+    omega = 2 * np.pi * 1.3
+    beat = 0.4 * np.cos(omega * t[:, None] - 5.0 * s)
+    np.savez(tmp_path / "w.npz", psi=beat + 0.3 * np.sin(2 * omega * t)[:, None], dt=0.01)
+    data = load_mode(str(tmp_path / "w.npz"))
+    assert abs(data.mode[0]) < 1e-12
+    np.testing.assert_allclose(np.abs(data.mode), np.abs(0.2 * (np.exp(-5j * s) - 1)),
+                               atol=2e-3)
+    assert data.omega == pytest.approx(omega, rel=1e-3)

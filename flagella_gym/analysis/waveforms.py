@@ -13,6 +13,10 @@ Accepted layouts (arclength normalised to s ∈ [0, 1], base at s = 0; angles in
   ``phase``; optional ``s``, ``omega`` (rad/s) and ``omega_bar`` (ξn ω L⁴/κ, for the linear
   response models of :mod:`.linear_response`).
 * CSV first mode: header ``s,amplitude,phase``.
+
+Fits compare modes of the angle relative to the base, ψ(s, t) − ψ(0, t) (the paper's γ_exp):
+:func:`load_mode` takes a waveform's relative angle, and a first-mode file is taken as
+relative already.
 """
 
 from __future__ import annotations
@@ -169,8 +173,9 @@ def data_files(paths: list[str]) -> list[str]:
 
 
 def load_mode(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> ModeData:
-    """The first Fourier mode of a data file: computed from a waveform, or read from a
-    first-mode file (NPZ with ``mode``, ``mode_real``/``amplitude``, CSV with
+    """The first Fourier mode of a data file: computed from a waveform's angle relative to its
+    base, ψ(s, t) − ψ(0, t) (the paper's γ_exp), or read from a first-mode file (taken as
+    relative to the base already: NPZ with ``mode``, ``mode_real``/``amplitude``, CSV with
     ``s,amplitude,phase``)."""
     if not os.path.isfile(path):
         raise ValueError(f"DATA: no such file {path!r}")
@@ -187,5 +192,8 @@ def load_mode(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> Mode
             table = np.genfromtxt(path, delimiter=",", skip_header=1)
             return ModeData(table[:, 1] * np.exp(1j * table[:, 2]), table[:, 0], float("nan"))
     wave = load_waveform(path, cell, fps, m)
-    fm = fundamental_mode(wave.psi, np.arange(wave.psi.shape[0]) * wave.dt)
+    # the paper's relative angle γ = ψ − ψ(s₀): the base's own rotation is no part of the beat
+    # the models describe (their γ(0) = 0), and first-mode files are relative to it too
+    relative = wave.psi - wave.psi[:, :1]
+    fm = fundamental_mode(relative, np.arange(wave.psi.shape[0]) * wave.dt)
     return ModeData(fm.mode, wave.s, fm.omega)
