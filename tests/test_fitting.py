@@ -172,3 +172,28 @@ def test_a_waveform_is_fitted_relative_to_its_base(tmp_path):
     np.testing.assert_allclose(np.abs(data.mode), np.abs(0.2 * (np.exp(-5j * s) - 1)),
                                atol=2e-3)
     assert data.omega == pytest.approx(omega, rel=1e-3)
+
+
+def test_linear_fit_of_first_mode_files_with_their_omega_bar(tmp_path, capsys):
+    # Two first-mode NPZ (complex `mode`, `omega_bar`) made by the sliding-control model at the
+    # article's wild-type χ = −12.5 − 1.13i (mbo2-like ω̄ = 10.65) and at −20 − 2i: fitted back
+    # through the CLI with ω̄ taken from the files, each χ recovered, mean ± sd over both.
+    from flagella_gym.analysis.linear_response import linear_mode
+    s = np.linspace(0.0, 1.0, 101)
+    truths = [-12.5 - 1.13j, -20.0 - 2.0j]
+    paths = []
+    for i, chi in enumerate(truths):
+        mode = linear_mode(chi, 0.0, 10.65, s)
+        assert mode.chi_b.real > 0 and mode.chi_b.imag > 0     # passive base: a valid mode
+        paths.append(str(tmp_path / f"m{i}.npz"))
+        np.savez(paths[-1], mode=0.3j * mode.relative, s=s, omega_bar=10.65)
+    code, out = _json(capsys, ["fit", *paths, "--model", "linear-sliding", "--json"])
+    assert code == 0 and out["n"] == 2
+    for cell, chi in zip(out["cells"], truths):
+        assert cell["omega_bar_source"] == "data" and cell["omega_bar"] == 10.65
+        assert cell["r2"] > 0.999 and cell["mu"] is None
+        assert abs(complex(cell["chi_real"], cell["chi_imag"]) - chi) < 0.05
+    r2 = [c["r2"] for c in out["cells"]]
+    assert out["mean"]["r2"] == pytest.approx(np.mean(r2))
+    assert out["sd"]["r2"] == pytest.approx(np.std(r2, ddof=1))
+    assert out["mean"]["mu_a"] is None and out["sd"]["mu_a"] is None
