@@ -85,7 +85,10 @@ def fit_cells(paths: list[str], model: str, stores=None, refine_fit: bool = Fals
     out = []
     for path in paths:
         data = load_mode(path, cell=cell, fps=fps)
-        result = fit_cell(data, model, sweep, refine_fit, max_evaluations, omega_bar, log)
+        try:
+            result = fit_cell(data, model, sweep, refine_fit, max_evaluations, omega_bar, log)
+        except ValueError as exc:  # say which cell of the batch could not be fitted
+            raise ValueError(f"{path}: {exc}") from None
         result.summary = {"file": os.path.abspath(path), **result.summary}
         log(f"{os.path.basename(path)}: {model} R² {result.summary['r2']:.4f}")
         out.append(result)

@@ -32,9 +32,9 @@ from scipy.optimize import minimize
 from .modes import r_squared
 from .waveforms import ModeData
 
-__all__ = ["LINEAR_MODELS", "OMEGA_BAR_RANGE", "K_MAX", "characteristic_roots", "boundary_matrix", "mode_shape",
-           "LinearMode", "linear_mode", "amplitude_r_squared", "LinearFit", "fit_linear",
-           "omega_bar_from"]
+__all__ = ["LINEAR_MODELS", "OMEGA_BAR_RANGE", "K_MAX", "characteristic_roots",
+           "boundary_matrix", "mode_shape", "LinearMode", "linear_mode", "amplitude_r_squared",
+           "LinearFit", "fit_linear", "omega_bar_from"]
 
 LINEAR_MODELS = ("sliding", "curvature")
 # ω̄ = Sp⁴ searched when the data do not fix it: Sp from 1 to 10 (Chlamydomonas ≈ 10–70).
@@ -189,19 +189,18 @@ def _loss(score: float) -> float:
 
 
 def _nelder_mead(value: Callable[[np.ndarray], float], x0: np.ndarray, upper: list[float],
-                 shrink: float = 1.0) -> tuple[np.ndarray, float]:
-    """Maximise ``value`` (R²) by Nelder–Mead from ``x0``; the first simplex steps by
-    15 % of each coordinate (at least 1; 0.2 in log ω̄) times ``shrink``, into the box
-    (``upper`` its upper bounds).  Returns the optimum and its R²."""
+                 shrink: float = 1.0) -> None:
+    """Maximise ``value`` by Nelder–Mead from ``x0`` (``value`` records the best passive mode
+    itself); the first simplex steps by 15 % of each coordinate (at least 1; 0.2 in log ω̄)
+    times ``shrink``, into the box (``upper`` its upper bounds)."""
     steps = []
     for j, xj in enumerate(x0):
         step = shrink * (0.2 if j == 2 else max(1.0, 0.15 * abs(xj)))
         steps.append(-step if xj + step > upper[j] else step)
     simplex = np.vstack([x0] + [x0 + np.eye(len(x0))[j] * steps[j] for j in range(len(x0))])
-    res = minimize(lambda x: _loss(value(x)), x0, method="Nelder-Mead",
-                   options={"initial_simplex": simplex, "maxfev": 300 * len(x0),
-                            "xatol": 1e-6, "fatol": 1e-12})
-    return res.x, value(res.x)
+    minimize(lambda x: _loss(value(x)), x0, method="Nelder-Mead",
+             options={"initial_simplex": simplex, "maxfev": 300 * len(x0),
+                      "xatol": 1e-6, "fatol": 1e-12})
 
 
 def _distinct_best(scores: np.ndarray, index: np.ndarray, count: int) -> list[int]:
@@ -222,7 +221,8 @@ def fit_linear(data: ModeData, model: str, omega_bar: float | None = None, start
     """Fit closure ``model`` ("sliding" or "curvature") to ``data``'s first mode (relative to
     its base): a seed grid over the two response parameters (and log ω̄ over
     :data:`OMEGA_BAR_RANGE` when ``omega_bar`` is None and the data carry none), then
-    Nelder–Mead from the ``starts`` best seeds; the best R² seen is returned."""
+    Nelder–Mead from the ``starts`` best distinct seeds and two restarts; the best R² seen
+    among modes with a passive base is returned."""
     if model not in LINEAR_MODELS:
         raise ValueError(f"model must be one of {LINEAR_MODELS}, got {model!r}")
     if omega_bar is None and math.isfinite(getattr(data, "omega_bar", math.nan)):
@@ -261,17 +261,13 @@ def fit_linear(data: ModeData, model: str, omega_bar: float | None = None, start
                      ).reshape(len(axes), -1).T
     scores = np.array([value(x) for x in seeds])
     upper = [hi1, hi2] + ([log_hi] if free_omega else [])
-    best_x, best = seeds[int(np.argmax(scores))], float(scores.max())
     for i in _distinct_best(scores, index[:, :2], starts):
-        x, score = _nelder_mead(value, seeds[i], upper)
-        if score > best:
-            best_x, best = x, score
-    if passive["x"] is not None:  # restarts from the best: Nelder–Mead stalls on a wall
-        for shrink in (0.3, 0.1):
-            _nelder_mead(value, passive["x"], upper, shrink)
+        _nelder_mead(value, seeds[i], upper)
     if passive["x"] is None:
         raise ValueError(f"no {model}-control mode with a passive base fits this data "
                          f"(search box {_BOX[model]})")
+    for shrink in (0.3, 0.1):  # restarts from the best: Nelder–Mead stalls on a wall
+        _nelder_mead(value, passive["x"], upper, shrink)
     best_x = passive["x"]
     w = math.exp(best_x[2]) if free_omega else omega_bar
     chi, beta = _responses(model, float(best_x[0]), float(best_x[1]))
