@@ -102,3 +102,21 @@ def test_curvature_mode_is_fitted_back_with_omega_bar_unknown():
 def test_bad_model_names_the_parameter():
     with pytest.raises(ValueError, match="model must be one of"):
         fit_linear(ModeData(np.ones(5, complex), np.linspace(0, 1, 5), 1.0), "normal")
+
+
+def test_sign_convention_against_the_article_wild_type_fits():
+    # ψ e^{+iωt}: the article's wild-type curvature-control fit (χ′ 19.8 nN µm⁻², β″ −6.5 nN;
+    # dimensionless with a = 66 nm, L = 11.7 µm, κ = 580 pN µm²: χ = 20.4, β = −8.65i; ω̄ = 67.6)
+    # must travel base to tip like the Chlamydomonas beat it fits (the conjugate, i.e. the
+    # e^{−iωt} convention, travels tip to base); its sliding-control fit (−12.5 − 1.13i) gives
+    # the standing-like mode that makes sliding control fit Chlamydomonas poorly.
+    from flagella_gym.analysis.modes import wave_direction
+    a, length, kappa = 0.066, 11.7, 580.0
+    chi, beta = a ** 2 * length ** 2 * 19.8e3 / kappa, a * length * -6.5e3 / kappa * 1j
+    assert chi == pytest.approx(20.4, abs=0.05) and beta.imag == pytest.approx(-8.65, abs=0.01)
+    omega_bar = omega_bar_from(427.0, length)
+    curvature = linear_mode(chi, beta, omega_bar, S).relative
+    assert wave_direction(curvature) == "base_to_tip"
+    assert wave_direction(curvature.conj()) == "tip_to_base"
+    sliding = linear_mode(a ** 2 * length ** 2 * (-12.2e3 - 1.1e3j) / kappa, 0.0, omega_bar, S)
+    assert wave_direction(sliding.relative) == "standing"
