@@ -184,13 +184,10 @@ def _cmd_bench_sweep(args: argparse.Namespace) -> int:
 
 
 def _fit_inputs(args: argparse.Namespace) -> tuple[list[str], list[str] | None]:
-    """The data files (folders expanded) and the sweep stores of ``fit`` / ``compare``,
-    checked: a store must exist, ``--max-evaluations`` must be positive."""
+    """The data files (folders expanded) and the sweep stores of ``fit`` / ``compare``
+    (checked when read), with ``--max-evaluations`` and ``--omega-bar`` checked."""
     from .analysis.waveforms import data_files
     files = data_files(args.data)
-    for store in args.sweep or []:
-        if not os.path.isdir(os.path.join(store, "records")):
-            raise ValueError(f"sweep: no sweep store at {store!r} (run `flagella-gym sweep`)")
     if args.max_evaluations < 1:
         raise ValueError(f"max-evaluations must be an integer in [1, inf), got "
                          f"{args.max_evaluations}")
@@ -202,9 +199,6 @@ def _fit_inputs(args: argparse.Namespace) -> tuple[list[str], list[str] | None]:
 def _cmd_fit(args: argparse.Namespace) -> int:
     from .analysis.batch_fit import batch_summary, fit_cells, write_csv
     files, stores = _fit_inputs(args)
-    if args.model == "rd" and not stores:
-        raise ValueError("sweep: --sweep STORE is required for --model rd (the linear models "
-                         "need none)")
     log = (lambda *_: None) if args.json else print
     cells = fit_cells(files, args.model, stores, refine_fit=args.refine,
                       max_evaluations=args.max_evaluations, omega_bar=args.omega_bar,

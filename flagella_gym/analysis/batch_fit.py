@@ -28,6 +28,7 @@ MODELS = ("rd", "linear-sliding", "linear-curvature")
 # The keys every cell's summary carries (the fit contract); RD parameters are None for the
 # linear models.
 CELL_KEYS = ("r2", "mu", "mu_a", "eta", "zeta", "epsilon")
+_NEED_SWEEP = "sweep: --sweep STORE is required for --model rd (the linear models need none)"
 
 
 @dataclass
@@ -54,7 +55,7 @@ def fit_cell(data: ModeData, model: str, sweep=None, refine_fit: bool = False,
     _check_model(model)
     if model == "rd":
         if sweep is None:
-            raise ValueError("sweep: --sweep STORE is required for --model rd")
+            raise ValueError(_NEED_SWEEP)
         result = fit(data, sweep, refine_fit=refine_fit, max_evaluations=max_evaluations,
                      log=log)
         summary = {"model": "rd", "r2": result.r2, **result.params,
@@ -80,7 +81,7 @@ def fit_cells(paths: list[str], model: str, stores=None, refine_fit: bool = Fals
     sweep = None
     if model == "rd":
         if not stores:
-            raise ValueError("sweep: --sweep STORE is required for --model rd")
+            raise ValueError(_NEED_SWEEP)
         sweep = load_sweep_modes(stores)
     out = []
     for path in paths:
