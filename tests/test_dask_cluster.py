@@ -95,7 +95,9 @@ def test_sweep_on_an_external_scheduler_survives_a_killed_worker(tmp_path, clust
         deadline = time.time() + 120
         while time.time() < deadline and len(SweepStore(store).done_ids()) < 3:
             time.sleep(0.05)
-        _stop(workers[0])                       # SIGKILL: nanny and worker, mid-sweep
+        # SIGKILL nanny and worker mid-sweep: with runs still queued each worker is processing
+        # one, so the killed worker's run is lost with it and must be rescheduled on the other
+        _stop(workers[0])
         at_kill = len(SweepStore(store).done_ids())
         out, err = sweep.communicate(timeout=240)
     finally:
