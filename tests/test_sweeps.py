@@ -1,6 +1,7 @@
 """Sweeps on Dask (resumable, SIGKILL-safe) and fitting a waveform to a sweep."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -122,25 +123,76 @@ def test_beat_plane_projection_recovers_a_tilted_planar_beat():
     assert err < 0.1
 
 
-def test_fit_recovers_the_grid_point_of_a_noisy_model_waveform(tmp_path, spec_file):
+@pytest.fixture(scope="module")
+def fit_store(tmp_path_factory):
+    store = str(tmp_path_factory.mktemp("fit") / "store")
+    spec = load_spec_text(SPEC_TOML, tmp_path_factory.mktemp("spec"))
+    run_sweep(spec, store, workers=2, progress=False, log=lambda *_: None)
+    return store
+
+
+def load_spec_text(text, folder):
+    path = folder / "spec.toml"
+    path.write_text(text)
+    return load_spec(str(path))
+
+
+def _noisy_waveform(mu_a, zeta, seed=1):
+    """The RD beat at (μ 100, μa, η 0.34, ζ), second half of 30 τ, with 0.05 rad noise."""
     from flagella_gym.parameters import MotorParams
     from flagella_gym.simulation import SolverOptions, simulate_rd
-    store = str(tmp_path / "store")
-    run_sweep(load_spec(spec_file), store, workers=2, progress=False, log=lambda *_: None)
-    truth = MotorParams(mu=100.0, mu_a=2500.0, eta=0.34, zeta=0.4)
-    ds = simulate_rd(truth, 30.0, options=SolverOptions(points=31), save_every=0.02)
+    ds = simulate_rd(MotorParams(mu=100.0, mu_a=mu_a, eta=0.34, zeta=zeta), 30.0,
+                     options=SolverOptions(points=31), save_every=0.02)
     psi = ds["gamma"].values[ds.sizes["time"] // 2:]
-    psi = psi + np.random.default_rng(1).normal(0.0, 0.05, psi.shape)
+    return psi + np.random.default_rng(seed).normal(0.0, 0.05, psi.shape)
+
+
+def test_fit_finds_the_grid_neighbours_of_an_off_grid_beat_and_refinement_moves_toward_it(
+        tmp_path, fit_store):
+    """Truth (μa 2300, ζ 0.5) lies between grid points: the grid fit picks a neighbour, and
+    Nelder–Mead from there ends closer to the truth than the grid point, with a higher R²."""
+    truth = {"mu_a": 2300.0, "zeta": 0.5}
     data_path = str(tmp_path / "beat.npz")
-    np.savez(data_path, psi=psi, dt=0.02)
+    np.savez(data_path, psi=_noisy_waveform(**truth), dt=0.02)
     data = load_mode(data_path)
-    grid = fit(data, SweepStore(store), log=lambda *_: None)
-    assert (grid.params["mu_a"], grid.params["zeta"]) == (2500.0, 0.4)
-    assert grid.r2 > 0.98
-    assert abs(grid.tau_seconds - 1.0) < 0.02   # data time is in τ here
-    refined = fit(data, SweepStore(store), refine_fit=True, max_evaluations=6,
+    grid = fit(data, SweepStore(fit_store), log=lambda *_: None)
+    assert grid.params["mu_a"] in (2000.0, 2500.0) and grid.params["zeta"] in (0.4, 0.6)
+    assert abs(grid.tau_seconds - 1.0) < 0.05   # data time is in τ here
+
+    def distance(p):   # in grid steps (μa 500, ζ 0.2)
+        return math.hypot((p["mu_a"] - truth["mu_a"]) / 500.0, (p["zeta"] - truth["zeta"]) / 0.2)
+    refined = fit(data, SweepStore(fit_store), refine_fit=True, max_evaluations=16,
                   log=lambda *_: None)
-    assert refined.r2 >= grid.r2 and refined.evaluations >= 1
+    assert refined.evaluations >= 4
+    assert refined.r2 > grid.r2 + 1e-4
+    assert distance(refined.params) < 0.6 * distance(grid.params)
+
+
+def test_csv_and_mat_waveforms_fit_like_the_npz(tmp_path, fit_store):
+    """The same beat as NPZ (ψ, dt), CSV (time, ψ along s) and MAT (3D centrelines X, Y, Z in
+    a tilted beat plane, (points, frames)): each fits to the same grid point."""
+    from scipy.io import savemat
+
+    from flagella_gym.results import head_frame_centreline
+    psi = _noisy_waveform(2500.0, 0.4, seed=2)
+    t = 0.02 * np.arange(len(psi))
+    np.savez(tmp_path / "beat.npz", psi=psi, dt=0.02)
+    np.savetxt(tmp_path / "beat.csv", np.c_[t, psi], delimiter=",",
+               header="time," + ",".join(f"s{k}" for k in range(psi.shape[1])), comments="")
+    x, y = head_frame_centreline(psi, np.linspace(0.0, 1.0, psi.shape[1]))
+    rot = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))[0]
+    xyz = np.stack([x, y, np.zeros_like(x)], -1) @ rot.T                 # (frames, points, 3)
+    savemat(tmp_path / "beat.mat", {k: xyz[..., i].T for i, k in enumerate("XYZ")})
+    fits = {ext: fit(load_mode(str(tmp_path / f"beat.{ext}"), fps=50.0, m=31),
+                     SweepStore(fit_store), log=lambda *_: None) for ext in ("npz", "csv", "mat")}
+    for ext, result in fits.items():
+        assert (result.params["mu_a"], result.params["zeta"]) == (2500.0, 0.4), ext
+        assert result.r2 > 0.95, ext
+    assert fits["csv"].r2 == pytest.approx(fits["npz"].r2, rel=1e-9)
+    # frames 0.02 s apart (dt in the NPZ and CSV, fps = 50 for the MAT) of a beat simulated
+    # with frames 0.02 τ apart: τ = 1 s
+    for result in fits.values():
+        assert result.tau_seconds == pytest.approx(1.0, rel=1e-3)
 
 
 def test_first_mode_files_load(tmp_path):
