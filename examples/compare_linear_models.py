@@ -35,7 +35,7 @@ STORES = {
     "mu100": SweepSpec("rd", 300.0, {"mu": (100.0,), "mu_a": (2000.0, 5000.0, 8000.0, 11000.0),
                                      "eta": (0.1, 0.26, 0.42), "zeta": (0.4, 1.0)}, points=51),
 }
-# (name, μ, μa, η, ζ): the paper's fitted sets (MODEL.md) and three others.
+# (name, μ, μa, η, ζ): the paper's fitted sets (docs/model.md) and three others.
 CELLS = [("wild-type", 10.0, 1570.0, 0.096, 0.96), ("mbo2", 10.0, 490.0, 0.332, 0.88),
          ("bull-sperm", 100.0, 2000.0, 0.34, 0.6), ("mu10-b", 10.0, 1200.0, 0.25, 0.7),
          ("mu100-b", 100.0, 6000.0, 0.2, 0.8), ("mu100-c", 100.0, 9000.0, 0.4, 0.5)]

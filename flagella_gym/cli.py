@@ -89,9 +89,11 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
 
 
 def _model_params(args: argparse.Namespace):
-    """MotorParams (rd) or SwimmerParams from the preset and the given options."""
-    from .parameters import PRESETS, MotorParams, SwimmerParams
-    cls = MotorParams if args.model == "rd" else SwimmerParams
+    """The model's parameters (MotorParams, SwimmerParams, ...) from the preset and the given
+    options."""
+    from .models import get_model
+    from .parameters import PRESETS
+    cls = get_model(args.model).params_type
     return cls(**{**PRESETS[args.preset], **_declared_values(args, cls)})
 
 
@@ -105,7 +107,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     options = SolverOptions(**_declared_values(args, SolverOptions))
     ds = simulate(args.model, params, args.t_end, options=options, save_every=args.save_every)
     summary = summarize(ds)
-    if args.model != "rd" and ds.attrs["status"] == "completed":
+    if "theta0" in ds and ds.attrs["status"] == "completed":   # a swimmer
         summary["swimming"] = swimming_measures(ds)
     if args.out:
         save(ds, args.out)
@@ -331,17 +333,16 @@ def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> N
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .parameters import MotorParams, SwimmerParams
+    from .models import get_model, model_names
     parser = argparse.ArgumentParser(prog="flagella-gym", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="simulate a model and print a JSON summary")
     sim_models = sim.add_subparsers(dest="model", required=True)
-    for name, text in (("rd", "RD beat model (head frame)"),
-                       ("chemoeh", "chemoEH free swimmer (full elastohydrodynamics)"),
-                       ("decoupled", "RD beat moved as a rigid body by RFT (cheap)")):
-        model_parser = sim_models.add_parser(name, help=text)
-        _add_model_args(model_parser, MotorParams if name == "rd" else SwimmerParams)
+    for name in model_names():
+        model = get_model(name)
+        model_parser = sim_models.add_parser(name, help=model.summary)
+        _add_model_args(model_parser, model.params_type)
         _add_run_args(model_parser)
         model_parser.set_defaults(func=_cmd_simulate)
 

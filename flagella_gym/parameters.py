@@ -1,4 +1,4 @@
-"""Validated, immutable model parameters (all non-dimensional, see ``MODEL.md``).
+"""Validated, immutable model parameters (all non-dimensional, see ``docs/model.md``).
 
 Two objects:
 

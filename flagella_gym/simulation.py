@@ -10,18 +10,16 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from .models import MODEL_NAMES, ModelAdapter, adapter
+from .models import Model, get_model
 from .numerics.bdf import BDFHistory, BDFSolver
-from .numerics.consistency import consistent_state
 from .numerics.ida import DAESolver
 from .numerics.solver import SolverFailure
-from .parameters import MotorParams, SwimmerParams, check_range, parameter, validate
-from .physics import chemoeh
-from .physics.decoupled import body_vector, body_velocity, pose_step
+from .parameters import MotorParams, check_range, parameter, validate
 from .results import make_dataset
 
 __all__ = ["SolverOptions", "Simulation", "Snapshot", "simulate", "simulate_rd",
@@ -77,11 +75,12 @@ def output_times(t_end: float, save_every: float, t0: float = 0.0) -> np.ndarray
 class Snapshot:
     """Everything needed to continue a simulation exactly where it was (picklable).
 
-    A snapshot holds the consistent state (t, y, y'), the decoupled swimmer's rigid-body
-    pose and, for the compiled BDF integrator, its step history: a simulation restored from it
-    takes the same steps as the original, bit for bit.  Without a history (IDA runs, cached
-    limit-cycle states, :func:`~flagella_gym.envs.limit_cycle.place`) a restore starts a fresh
-    step history at (t, y, y').
+    A snapshot holds the consistent state (t, y, y'), the body's lab pose and whatever else the
+    body keeps (the decoupled swimmer's last velocity), and, for the compiled BDF integrator,
+    its step history: a simulation restored from it takes the same steps as the original, bit
+    for bit.  Without a history (IDA runs, cached limit-cycle states,
+    :func:`~flagella_gym.envs.limit_cycle.place`) a restore starts a fresh step history at
+    (t, y, y').
     """
 
     model: str
@@ -90,13 +89,12 @@ class Snapshot:
     t: float
     y: np.ndarray
     yp: np.ndarray
-    pose: np.ndarray  # (x0, y0, θ0) of the decoupled swimmer; unused otherwise
+    pose: np.ndarray  # lab pose (x0, y0, θ0) of the base point and head angle
     history: BDFHistory | None = None
-    #: the decoupled swimmer's last (t, body-frame velocity (3,)) (see Simulation.advance)
-    body_cache: tuple[float, np.ndarray] | None = None
+    body: Any = None  # the body's own saved state (Body.save)
 
 
-def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t: float,
+def _solver(model: Model, params: MotorParams, options: SolverOptions, t: float,
             y: np.ndarray, yp: np.ndarray) -> BDFSolver | DAESolver:
     points = options.points
     extra = ({"structure_params": model.structure_params(points)}
@@ -108,59 +106,56 @@ def _solver(model: ModelAdapter, params: MotorParams, options: SolverOptions, t:
         nonnegative=model.motor_mask(points), max_steps=options.max_steps, **extra)
 
 
-def _check_params(model: str, params: MotorParams) -> None:
-    if model not in MODEL_NAMES:
-        raise ValueError(f"model must be one of {MODEL_NAMES}, got {model!r}")
-    if model != "rd" and not isinstance(params, SwimmerParams):
-        raise ValueError(f"model {model!r} needs SwimmerParams (sp and head geometry), "
+def _check_params(model: Model, params: MotorParams) -> None:
+    if not isinstance(params, model.params_type):
+        raise ValueError(f"model {model.name!r} needs {model.params_type.__name__}, "
                          f"got {type(params).__name__}")
 
 
 class Simulation:
-    """One swimmer (or head-frame flagellum), integrated in chunks.
+    """One swimmer (or head-frame flagellum), integrated in chunks: a model, its body and an
+    integrator (:mod:`flagella_gym.models`).
 
     Args:
-        model: "rd", "chemoeh" or "decoupled".
-        params: :class:`MotorParams` (rd) or :class:`SwimmerParams`.
+        model: a registered model name ("rd", "chemoeh", "decoupled", ...).
+        params: the model's parameters (:class:`MotorParams`, or :class:`SwimmerParams` for
+            the swimmers).
         options: discretisation and tolerances.
         snapshot: continue from a :meth:`snapshot` instead of the paper's start.
         pose: initial (x0, y0, θ0) of the base/head for a fresh swimmer (lab frame).
     """
 
-    #: Sub-step (τ) of the decoupled swimmer's rigid-body integration (trapezoid rule).
-    body_dt = 0.01
-
     def __init__(self, model: str, params: MotorParams, options: SolverOptions = SolverOptions(),
                  snapshot: Snapshot | None = None,
                  pose: tuple[float, float, float] = (0.0, 0.0, 0.0)):
-        _check_params(model, params)
+        self._model = get_model(model)
+        _check_params(self._model, params)
         self.model = model
         self.params = params
-        self._body = self._body_coefficients(params)
         self.options = options
-        self._adapter = adapter(model)
-        self._pose = np.array(pose, dtype=float)
+        self.body = self._model.new_body(params)
         if snapshot is not None:
             t, y, yp = snapshot.t, snapshot.y, snapshot.yp
-            self._pose = snapshot.pose.copy()
+            self.body.load(snapshot.pose, snapshot.body)
         else:
             t = 0.0
-            y = self._adapter.start(params, options.points)
-            if model == "chemoeh":
-                y[chemoeh.X0], y[chemoeh.Y0] = self._pose[0], self._pose[1]
-                y[chemoeh.THETA0] = self._pose[2]
+            y = self._model.start(params, options.points)
+            self.body.place_start(y, np.array(pose, dtype=float))
             y, yp = self._consistent(t, y, np.zeros_like(y), params)
-        self._solver = _solver(self._adapter, params, options, t, y, yp)
-        self._body_cache: tuple[float, np.ndarray] | None = None
+        self._solver = _solver(self._model, params, options, t, y, yp)
         if snapshot is not None and snapshot.history is not None:
             self._solver.resume(snapshot.history)
-            self._body_cache = _copy_body_cache(snapshot.body_cache)
 
     # -- state -------------------------------------------------------------------------
     @property
     def t(self) -> float:
         """Current time, τ."""
         return self._solver.t
+
+    @property
+    def solver(self) -> BDFSolver | DAESolver:
+        """The integrator (for inspection and the batched driver)."""
+        return self._solver
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -170,14 +165,11 @@ class Simulation:
     @property
     def pose(self) -> np.ndarray:
         """Base position and head angle (x0, y0, θ0), shape (3,)."""
-        if self.model == "chemoeh":
-            y = self._solver.y
-            return np.array([y[chemoeh.X0], y[chemoeh.Y0], y[chemoeh.THETA0]])
-        return self._pose.copy()
+        return self.body.pose(self._solver.y)
 
     def fields(self) -> dict[str, np.ndarray]:
         """Named fields of the current state (arrays (m,) and scalars), lab frame if swimming."""
-        ds_fields = self._fields(self._solver.y[None, :], self._pose[None, :])
+        ds_fields = self._fields(self._solver.y[None, :], self.pose[None, :])
         return {k: v[0] for k, v in ds_fields.items()}
 
     def statistics(self) -> dict:
@@ -187,20 +179,7 @@ class Simulation:
     def advance(self, t: float) -> None:
         """Integrate to time ``t``.  Raises :class:`SolverFailure` (state kept at the last
         good time) if the solver cannot get there."""
-        if self.model != "decoupled":
-            self._solver.advance(t)
-            return
-        # Trapezoid rule on the pose.  The body-frame velocity depends on the shape only, so
-        # each sub-step evaluates it once and the next sub-step reuses it.  (The batched
-        # driver, flagella_gym.numerics.batch_kernel, runs the same loop compiled, bit for bit.)
-        if self._body_cache is None or self._body_cache[0] != self._solver.t:
-            self._body_cache = (self._solver.t, self._body_velocity(self._solver.y))
-        while self._solver.t < t - 1e-12:
-            t_prev, before = self._body_cache
-            y, _ = self._solver.advance(min(t, t_prev + self.body_dt))
-            after = self._body_velocity(y)
-            pose_step(self._pose, before, after, self._solver.t - t_prev)
-            self._body_cache = (self._solver.t, after)
+        self.body.advance(self._solver, t)
 
     def try_advance(self, t: float) -> str:
         """:meth:`advance` to ``t``; returns '' or, if the solver could not get there, the
@@ -211,39 +190,21 @@ class Simulation:
             return str(exc)
         return ""
 
-    def _body_velocity(self, y: np.ndarray) -> np.ndarray:
-        """Head-frame (U_x, U_y, Ω) of the decoupled swimmer for RD state y (θ0 = 0)."""
-        return body_velocity(y, self._solver.params, self._body)
-
-    def _body_coefficients(self, params: MotorParams) -> np.ndarray | None:
-        """The decoupled swimmer's drag coefficients for :func:`body_velocity` (once per
-        parameter set, not per 0.01 τ sub-step); None for the other models."""
-        return body_vector(params) if self.model == "decoupled" else None
-
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
 
         The differential state (shape, motors, pose) is kept; internal forces and rates are
         made consistent with the new parameters before the solver restarts.
         """
-        _check_params(self.model, params)
+        _check_params(self._model, params)
         y, yp = self._consistent(self.t, self._solver.y, self._solver.yp, params)
-        self._solver.restart(self.t, y, yp, self._adapter.pack_params(params,
-                                                                      self.options.points))
+        self._solver.restart(self.t, y, yp, self._model.pack_params(params, self.options.points))
         self.params = params
-        self._body = self._body_coefficients(params)
-        self._body_cache = None
+        self.body.set_params(params)
 
     def _consistent(self, t: float, y: np.ndarray, yp: np.ndarray,
                     params: MotorParams) -> tuple[np.ndarray, np.ndarray]:
-        a = self._adapter
-        # Bound fractions may sit a tolerance below 0; IDA's n ≥ 0 constraint rejects such a
-        # restart state, so clip them (a change far below the solver's own error).
-        y = y.copy()
-        motors = a.motor_mask(self.options.points)
-        y[motors] = np.maximum(y[motors], 0.0)
-        return consistent_state(a.residual, a.pack_params(params, self.options.points), t, y,
-                                yp, a.algebraic_mask(self.options.points), a.lband, a.uband)
+        return self._model.consistent(t, y, yp, params, self.options.points)
 
     # -- snapshots ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
@@ -260,14 +221,14 @@ class Simulation:
         if history is None:
             self.restart()
         return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose,
-                        history, _copy_body_cache(self._body_cache))
+                        history, self.body.save())
 
     def restart(self) -> None:
         """Discard the integrator's step history and continue from the current (t, y, y'),
         as a simulation restored from a history-free snapshot does."""
         y, yp = self.state
         self._solver.restart(self.t, y, yp)
-        self._body_cache = None  # recomputed from the restarted state, as a restored copy does
+        self.body.load(self.pose, None)  # caches recomputed from the restarted state
 
     @classmethod
     def restore(cls, snapshot: Snapshot) -> "Simulation":
@@ -280,29 +241,19 @@ class Simulation:
         t_start = self.t
         times = output_times(t_end, save_every, t_start)
         start = _time.perf_counter()
-        failure: SolverFailure | None = None
-        if isinstance(self._solver, BDFSolver) and self.model != "decoupled":
-            # one compiled call for all outputs (the pose is part of y for chemoEH)
+        if self.body.steps_with_solver:
+            # the integrator alone moves the state: one call for all outputs
             states = np.empty((len(times) + 1, self._solver.y.size))
             states[0] = self._solver.y
             count, failure = self._solver.advance_many(times, states[1:])
-            done = np.concatenate([[t_start], times[:count]])
-            states, poses = states[:count + 1], np.zeros((count + 1, 3))
+            done, states = np.concatenate([[t_start], times[:count]]), states[:count + 1]
+            poses = np.array([self.body.pose(y) for y in states])
         else:
-            done, states, poses = [self.t], [self._solver.y], [self.pose]
-            for t in times:
-                try:
-                    self.advance(float(t))
-                except SolverFailure as exc:
-                    failure = exc
-                    break
-                done.append(self.t)
-                states.append(self._solver.y)
-                poses.append(self.pose)
+            done, states, poses, failure = self._advance_through(times)
         reason, t_fail = (failure.reason, failure.t) if failure else ("", math.nan)
         wall = _time.perf_counter() - start
         s = np.linspace(0.0, 1.0, self.options.points)
-        fields = self._fields(np.array(states), np.array(poses))
+        fields = self._fields(np.asarray(states), np.asarray(poses))
         series = {k: fields.pop(k) for k in list(fields) if fields[k].ndim == 1}
         attrs = {"model": self.model, **self.params.as_dict(), "points": self.options.points,
                  "rtol": self.options.rtol, "atol_shape": self.options.atol_shape,
@@ -311,25 +262,25 @@ class Simulation:
                  "save_every": save_every, "status": "failed" if reason else "completed",
                  "failure_reason": reason, "failure_time": t_fail, "wall_time_s": wall,
                  **{f"solver_{k}": v for k, v in self.statistics().items()}}
-        return make_dataset(np.array(done), s, fields, attrs, series)
+        return make_dataset(np.asarray(done), s, fields, attrs, series)
+
+    def _advance_through(self, times: np.ndarray) -> tuple[list, list, list,
+                                                           SolverFailure | None]:
+        """Advance output by output (a body that moves beside the integrator)."""
+        done, states, poses = [self.t], [self._solver.y], [self.pose]
+        for t in times:
+            try:
+                self.advance(float(t))
+            except SolverFailure as exc:
+                return done, states, poses, exc
+            done.append(self.t)
+            states.append(self._solver.y)
+            poses.append(self.pose)
+        return done, states, poses, None
 
     def _fields(self, states: np.ndarray, poses: np.ndarray) -> dict[str, np.ndarray]:
         s = np.linspace(0.0, 1.0, self.options.points)
-        fields = self._adapter.fields(states, self.params, s)
-        if self.model == "decoupled":
-            theta0 = poses[:, 2]
-            fields["theta"] = fields["gamma"] + theta0[:, None]
-            x, y = fields.pop("x"), fields.pop("y")  # head frame -> lab frame
-            c, sn = np.cos(theta0)[:, None], np.sin(theta0)[:, None]
-            fields["x"] = poses[:, 0:1] + c * x - sn * y
-            fields["y"] = poses[:, 1:2] + sn * x + c * y
-            fields["x0"], fields["y0"], fields["theta0"] = poses[:, 0], poses[:, 1], theta0
-        return fields
-
-
-def _copy_body_cache(cache: tuple[float, np.ndarray] | None
-                     ) -> tuple[float, np.ndarray] | None:
-    return None if cache is None else (cache[0], cache[1].copy())
+        return self.body.to_lab(self._model.fields(states, self.params, s), poses)
 
 
 def simulate(model: str, params: MotorParams, t_end: float = 100.0, *,
@@ -351,4 +302,4 @@ def simulate_rd(params: MotorParams, t_end: float = 100.0, *,
 def rd_solver(params: MotorParams,
               options: SolverOptions = SolverOptions()) -> BDFSolver | DAESolver:
     """A bare solver for the RD model at the paper's start (for low-level use)."""
-    return Simulation("rd", params, options)._solver
+    return Simulation("rd", params, options).solver

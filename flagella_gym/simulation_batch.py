@@ -1,8 +1,10 @@
 """Advance many :class:`~flagella_gym.simulation.Simulation` objects in one compiled call.
 
 Used by the batched vector environment.  Simulations on the compiled BDF integrator are
-grouped by model and size, their integrator arrays stacked, advanced together by
-:func:`flagella_gym.numerics.batch_kernel.advance_stack` (threads over swimmers) and written
+grouped by model and size (:func:`~flagella_gym.numerics.bdf_stack.stack_key`), their
+integrator states stacked (:mod:`flagella_gym.numerics.bdf_stack`) beside their bodies' rows
+(:meth:`~flagella_gym.models.protocol.Body.batch_row`), advanced together by
+:func:`flagella_gym.numerics.batch_kernel.advance_stack` (threads over swimmers) and handed
 back.  A swimmer whose step size collapses (the rare case the BDF hands to IDA) finishes its
 interval through its own :meth:`Simulation.advance`, exactly as it would have alone; so every
 swimmer ends where a lone ``Simulation.advance`` would have taken it, bit for bit.
@@ -16,85 +18,52 @@ from typing import Sequence
 
 import numpy as np
 
+from .models import BodyRow
 from .numerics import bdf_kernel as kernel
-from .numerics.batch_kernel import B_STEPS, B_T, B_VALID, BODY_STATE, advance_stack
+from .numerics import bdf_stack
+from .numerics.batch_kernel import B_STEPS, B_T, BODY_STATE, BodyStack, advance_stack
 from .numerics.bdf import BDFSolver
-from .physics.residuals import model_number
 
 __all__ = ["advance_all"]
 
-_STACKED = ("D", "fy", "fyp", "lu", "piv", "sc", "cnt")
 
-
-def _gather(sims: list) -> dict[str, np.ndarray]:
-    """Stack the integrator arrays, states, poses and body caches of ``sims``."""
-    solvers: list[BDFSolver] = [sim._solver for sim in sims]
-    k, n = len(sims), solvers[0]._y.size
-    g = {name: np.stack([s.arrays[name] for s in solvers]) for name in _STACKED}
-    g["decoupled"] = np.array([sim.model == "decoupled" for sim in sims])
-    g["params"] = np.stack([s.params for s in solvers])
-    g["atol"] = np.stack([s.atol for s in solvers])
-    g["rtol"] = np.array([s.rtol for s in solvers])
-    g["max_steps"] = np.array([s.max_steps for s in solvers], dtype=np.int64)
-    g["y_now"] = np.stack([s._y for s in solvers])
-    g["yp_now"] = np.stack([s._yp for s in solvers])
-    g["y_out"], g["yp_out"] = np.empty((k, n)), np.empty((k, n))
-    g["pose"] = np.stack([sim._pose for sim in sims])
-    g["body"], g["body_state"] = np.zeros((k, 5)), np.zeros((k, BODY_STATE))
-    for i, (sim, solver) in enumerate(zip(sims, solvers)):
-        g["body_state"][i, B_T] = solver.t
-        if sim.model == "decoupled":
-            g["body"][i] = sim._body
-            cache = sim._body_cache
-            if cache is not None and cache[0] == solver.t:
-                g["body_state"][i, 1:4] = cache[1]
-                g["body_state"][i, B_VALID] = 1.0
-    return g
-
-
-def _scatter(sims: list, g: dict[str, np.ndarray], status: np.ndarray,
-             t_out: np.ndarray, wall: float) -> list[str]:
-    """Write the stack back; a swimmer whose kernel call failed finishes its interval through
-    its own Simulation.advance, whose next kernel call is the one that failed."""
-    reasons = []
-    for i, sim in enumerate(sims):
-        solver: BDFSolver = sim._solver
-        for name in _STACKED:
-            solver.arrays[name][...] = g[name][i]
-        solver.stats.wall_time_s += wall
-        if g["decoupled"][i]:
-            reached = float(g["body_state"][i, B_T])
-            solver.stats.outputs += int(g["body_state"][i, B_STEPS])
-            solver._y[:], solver._yp[:] = g["y_now"][i], g["yp_now"][i]
-            sim._pose[:] = g["pose"][i]
-            sim._body_cache = (reached, g["body_state"][i, 1:4].copy())
-        elif status[i] == kernel.OK:
-            reached = float(t_out[i])
-            solver._y[:], solver._yp[:] = g["y_out"][i], g["yp_out"][i]
-            solver.stats.outputs += 1
-        else:
-            reached = solver.t
-        solver.t = reached
-        reasons.append("")
-        if status[i] != kernel.OK:
-            solver.pending_status = int(status[i])
-            reasons[i] = sim.try_advance(float(t_out[i]))
-    return reasons
+def _body_stack(rows: list[BodyRow | None]) -> tuple[BodyStack, float]:
+    """The bodies' rows as one :class:`BodyStack` and the rigid bodies' common sub-step."""
+    k = len(rows)
+    stack = BodyStack(np.array([r is not None for r in rows]), np.zeros((k, 5)),
+                      np.zeros((k, 3)), np.zeros((k, BODY_STATE)))
+    steps = {r.dt for r in rows if r is not None}
+    if len(steps) > 1:
+        raise ValueError(f"rigid bodies of one batch must share their sub-step, got {steps}")
+    for i, r in enumerate(rows):
+        if r is not None:
+            stack.coefficients[i], stack.pose[i], stack.state[i] = r.coefficients, r.pose, r.state
+    return stack, steps.pop() if steps else 0.0
 
 
 def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
     """One stack of same-model, same-size BDF simulations; returns failure reasons."""
-    first: BDFSolver = sims[0]._solver
-    g = _gather(sims)
-    bands = np.array([first.lband, first.uband], dtype=np.int64)
+    solvers = [sim.solver for sim in sims]
+    stack = bdf_stack.gather(solvers)
+    rows = [sim.body.batch_row(sim.t) for sim in sims]
+    bodies, body_dt = _body_stack(rows)
     start = _time.perf_counter()
-    status = advance_stack(first._model, g["decoupled"], g["params"], g["body"], g["D"],
-                           g["fy"], g["fyp"], g["lu"], g["piv"], g["sc"], g["cnt"], g["atol"],
-                           g["rtol"], first.algebraic, first.nonnegative, bands, first.plan,
-                           g["max_steps"], g["y_now"], g["yp_now"], g["y_out"], g["yp_out"],
-                           g["pose"], g["body_state"], t_out, sims[0].body_dt)
+    status = advance_stack(stack, bodies, t_out, body_dt)
     wall = (_time.perf_counter() - start) / len(sims)
-    return _scatter(sims, g, status, t_out, wall)
+    ok = status == kernel.OK
+    rigid = bodies.rigid
+    # a rigid body reports its last completed sub-step; the others t_out, or no progress
+    reached = np.where(rigid, bodies.state[:, B_T], np.where(ok, t_out, [s.t for s in sims]))
+    outputs = np.where(rigid, bodies.state[:, B_STEPS], ok).astype(int)
+    bdf_stack.scatter(stack, solvers, reached, ok & ~rigid, outputs,
+                      np.where(ok, 0, status), wall)
+    reasons = []
+    for i, sim in enumerate(sims):
+        if rigid[i]:
+            sim.body.take_batch_row(BodyRow(bodies.coefficients[i], bodies.pose[i],
+                                            bodies.state[i], rows[i].dt))
+        reasons.append("" if ok[i] else sim.try_advance(float(t_out[i])))
+    return reasons
 
 
 def advance_all(sims: Sequence, t_out: Sequence[float]) -> list[str]:
@@ -104,9 +73,9 @@ def advance_all(sims: Sequence, t_out: Sequence[float]) -> list[str]:
     reasons = [""] * len(sims)
     groups: dict[tuple, list[int]] = defaultdict(list)
     for i, sim in enumerate(sims):
-        solver = sim._solver
+        solver = sim.solver
         if isinstance(solver, BDFSolver) and not solver.in_ida_window:
-            groups[(model_number(solver.residual), solver._y.size)].append(i)
+            groups[bdf_stack.stack_key(solver)].append(i)
         else:
             reasons[i] = sim.try_advance(float(t_out[i]))
     for members in groups.values():

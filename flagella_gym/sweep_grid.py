@@ -1,4 +1,4 @@
-"""The paper's sweep grid (MODEL.md): 25·13·10 runs at μ = 10 and 17·13·10 at μ = 100."""
+"""The paper's sweep grid (docs/model.md): 25·13·10 runs at μ = 10 and 17·13·10 at μ = 100."""
 
 from __future__ import annotations
 

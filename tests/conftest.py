@@ -37,3 +37,20 @@ def bull_swimmers():
             params = SwimmerParams(**preset("bull-sperm", curvature=c).as_dict(), sp=1.0)
             runs[model, c] = simulate(model, params, 60.0)
     return runs
+
+
+@pytest.fixture
+def beating():
+    """beating(model, points=12): a simulation of ``model`` at the bull-sperm set (Sp = 1 for
+    the swimmers), advanced 3 τ from the paper's start -- a beating state with every coupling
+    active."""
+    from flagella_gym.models import get_model
+    from flagella_gym.parameters import SwimmerParams
+    from flagella_gym.simulation import Simulation, SolverOptions
+
+    def make(model: str, points: int = 12) -> Simulation:
+        swims = issubclass(get_model(model).params_type, SwimmerParams)
+        sim = Simulation(model, preset("bull-sperm", swimmer=swims), SolverOptions(points=points))
+        sim.advance(3.0)
+        return sim
+    return make

@@ -5,10 +5,15 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.spaces import Box
 
 import flagella_gym  # noqa: F401
-from flagella_gym.agents import (ConstantController, CurvatureChemotaxisController,
-                                 CurvatureGains, RandomController)
+from flagella_gym.agents import (
+    ConstantController,
+    CurvatureChemotaxisController,
+    CurvatureGains,
+    RandomController,
+)
 from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
 from flagella_gym.agents.training import TrainConfig, load_policy, train
 
@@ -95,7 +100,6 @@ def test_scripted_controller_beats_random_on_fixed_seeds():
 def test_behaviour_cloning_fits_the_demonstrated_actions():
     """The warm start: the policy mean learns a turn-when-falling rule from demonstrations."""
     import torch
-    from gymnasium.spaces import Box
     from stable_baselines3.common.policies import ActorCriticPolicy
 
     from flagella_gym.agents.imitation import clone_into

@@ -1,5 +1,6 @@
 """The Gymnasium environments: API checks, seeding, robustness, pickling, physics sanity."""
 
+import copy
 import pickle
 
 import gymnasium as gym
@@ -9,6 +10,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import flagella_gym  # noqa: F401  (registers the ids)
+from flagella_gym.simulation import Simulation
 
 IDS = ["flagella_gym/Swim-v0", "flagella_gym/Chemotaxis-v0"]
 
@@ -136,9 +138,7 @@ def _assert_same_steps(got, expected):
 def test_looking_at_an_env_mid_episode_changes_nothing(model):
     """Pickling, deep-copying or snapshotting an env after 50 steps: it and each copy take the
     next 50 steps exactly as a twin that nobody looked at (BDF carries its step history)."""
-    import copy
 
-    from flagella_gym.simulation import Simulation
     actions = np.random.default_rng(3).uniform(-1, 1, size=(100, 2))
 
     def make():

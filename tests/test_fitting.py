@@ -8,7 +8,11 @@ import os
 import numpy as np
 import pytest
 
+from flagella_gym.analysis.linear_response import linear_mode
+from flagella_gym.analysis.waveforms import load_mode
 from flagella_gym.cli import main
+from flagella_gym.parameters import MotorParams
+from flagella_gym.simulation import SolverOptions, simulate_rd
 from flagella_gym.sweeps import SweepSpec, SweepStore
 from flagella_gym.sweeps.runner import execute
 
@@ -39,8 +43,6 @@ def stores(tmp_path_factory):
 @pytest.fixture(scope="module")
 def cells(tmp_path_factory):
     """Noisy model waveforms (NPZ psi + dt, time in τ) at the grid points of TRUTHS."""
-    from flagella_gym.parameters import MotorParams
-    from flagella_gym.simulation import SolverOptions, simulate_rd
     folder = tmp_path_factory.mktemp("cells")
     rng = np.random.default_rng(7)
     for i, (mu, mu_a, eta, zeta) in enumerate(TRUTHS):
@@ -59,7 +61,7 @@ def _json(capsys, argv):
 
 
 def _epsilon(mu, mu_a, eta, zeta, f_star=2.0):
-    """ε = μa/μa_crit − 1 from MODEL.md's linear stability formulas."""
+    """ε = μa/μa_crit − 1 from docs/model.md's linear stability formulas."""
     ratio = eta + (1 - eta) * math.exp(f_star)            # τ/τ̄
     n0 = eta / ratio
     omega0_sq = (1 - n0) * f_star - 1
@@ -161,7 +163,6 @@ def test_bad_fit_input_is_one_line_and_exit_2(argv, message, cells, capsys):
 def test_a_waveform_is_fitted_relative_to_its_base(tmp_path):
     # The paper's γ_exp = θ − θ(s₀): a rotation of the whole cell, θ(0, t) = 0.3 sin(2ωt), must
     # not change the mode; the mode of 0.4 cos(ωt − 5s) − 0.4 cos(ωt) is 0.2 (e^{−5is} − 1).
-    from flagella_gym.analysis.waveforms import load_mode
     s = np.linspace(0.0, 1.0, 41)
     t = np.arange(4000) * 0.01
     omega = 2 * np.pi * 1.3
@@ -178,7 +179,6 @@ def test_linear_fit_of_first_mode_files_with_their_omega_bar(tmp_path, capsys):
     # Two first-mode NPZ (complex `mode`, `omega_bar`) made by the sliding-control model at the
     # article's wild-type χ = −12.5 − 1.13i (mbo2-like ω̄ = 10.65) and at −20 − 2i: fitted back
     # through the CLI with ω̄ taken from the files, each χ recovered, mean ± sd over both.
-    from flagella_gym.analysis.linear_response import linear_mode
     s = np.linspace(0.0, 1.0, 101)
     truths = [-12.5 - 1.13j, -20.0 - 2.0j]
     paths = []

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import flagella_gym.envs.limit_cycle as lc
 from flagella_gym.envs.limit_cycle import limit_cycle, place
 from flagella_gym.parameters import SwimmerParams, preset
 from flagella_gym.simulation import Simulation
@@ -15,7 +16,6 @@ def cache(tmp_path, monkeypatch):
 
 
 def test_limit_cycle_is_periodic_and_cached(cache, monkeypatch):
-    import flagella_gym.envs.limit_cycle as lc
     computed = []
     compute = lc._compute
 

@@ -5,9 +5,16 @@ import pytest
 from scipy.integrate import trapezoid
 from scipy.optimize import brentq
 
-from flagella_gym.analysis.linear_response import (amplitude_r_squared, boundary_matrix,
-                                                   characteristic_roots, fit_linear, linear_mode,
-                                                   mode_shape, omega_bar_from)
+from flagella_gym.analysis.linear_response import (
+    amplitude_r_squared,
+    boundary_matrix,
+    characteristic_roots,
+    fit_linear,
+    linear_mode,
+    mode_shape,
+    omega_bar_from,
+)
+from flagella_gym.analysis.modes import wave_direction
 from flagella_gym.analysis.waveforms import ModeData
 
 S = np.linspace(0.0, 1.0, 101)
@@ -110,7 +117,6 @@ def test_sign_convention_against_the_article_wild_type_fits():
     # must travel base to tip like the Chlamydomonas beat it fits (the conjugate, i.e. the
     # e^{−iωt} convention, travels tip to base); its sliding-control fit (−12.5 − 1.13i) gives
     # the standing-like mode that makes sliding control fit Chlamydomonas poorly.
-    from flagella_gym.analysis.modes import wave_direction
     a, length, kappa = 0.066, 11.7, 580.0
     chi, beta = a ** 2 * length ** 2 * 19.8e3 / kappa, a * length * -6.5e3 / kappa * 1j
     assert chi == pytest.approx(20.4, abs=0.05) and beta.imag == pytest.approx(-8.65, abs=0.01)

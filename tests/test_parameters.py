@@ -1,6 +1,20 @@
+import argparse
+import dataclasses
+from pathlib import Path
+
 import pytest
 
-from flagella_gym.parameters import MotorParams, SwimmerParams, preset
+from flagella_gym.cli import _add_declared, _model_params, build_parser
+from flagella_gym.parameters import (
+    REGENERATE_DOCS,
+    MotorParams,
+    SwimmerParams,
+    declared,
+    documentation,
+    parameter,
+    preset,
+    valid_values,
+)
 from flagella_gym.simulation import SolverOptions
 
 
@@ -54,11 +68,7 @@ def test_cli_flags_and_help_come_from_the_declarations():
     """Every declared field of the model's parameters and of SolverOptions is a flag of
     `simulate MODEL`, with its declared help and valid values; a given flag reaches the
     parameters; a field declared on a new class makes its own flag."""
-    import argparse
-    import dataclasses
 
-    from flagella_gym.cli import _add_declared, _model_params, build_parser
-    from flagella_gym.parameters import declared, parameter, valid_values
     parser = build_parser()
     subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     simulate = next(a for a in subparsers.choices["simulate"]._actions
@@ -90,9 +100,7 @@ def test_cli_flags_and_help_come_from_the_declarations():
 
 
 def test_the_docs_parameter_tables_are_the_declarations():
-    from pathlib import Path
 
-    from flagella_gym.parameters import REGENERATE_DOCS, documentation
     path = Path(__file__).parents[1] / "docs" / "parameters.md"
     assert path.read_text() == documentation(), f"regenerate it: {REGENERATE_DOCS}"
 

@@ -27,7 +27,7 @@ def test_fitted_sets_reach_a_limit_cycle(fitted_runs, name):
 
 
 def test_bull_sperm_beat_matches_independent_implementation(fitted_runs):
-    # MODEL.md: period 3.39 τ, tip amplitude 1.43 rad (chemoEH at Sp = 1, R² = 1 vs RD).
+    # docs/model.md: period 3.39 τ, tip amplitude 1.43 rad (chemoEH at Sp = 1, R² = 1 vs RD).
     summary = summarize(fitted_runs["bull-sperm"])
     assert summary["period"] == pytest.approx(3.39, rel=0.02)
     assert summary["tip_amplitude"] == pytest.approx(1.43, rel=0.03)
@@ -67,7 +67,7 @@ def test_grid_convergence():
 def test_grid_convergence_at_the_bull_sperm_set():
     # Far from onset the motors switch in fronts one node wide.  Measured: R²(51, 201) =
     # 0.9996 but R²(101, 201) = 0.978, with periods 3.35, 3.39, 3.35 τ at 51, 101, 201
-    # points -- the 101-point cycle (also MODEL.md's 3.39 τ) is slightly apart, not converged.
+    # points -- the 101-point cycle (also docs/model.md's 3.39 τ) is slightly apart, not converged.
     modes = {m: mode_of(simulate_rd(preset("bull-sperm"), 100.0, options=SolverOptions(points=m)))
              for m in (51, 101, 201)}
     assert r_squared(modes[201].mode[::2], modes[101].mode) >= 0.97

@@ -8,8 +8,11 @@ from flagella_gym.analysis.summary import mode_of
 from flagella_gym.parameters import MotorParams, preset
 from flagella_gym.physics import rd
 from flagella_gym.physics.motors import equilibrium_bound_fraction
-from flagella_gym.physics.stability import (activity_for_epsilon, frequency_per_tau,
-                                            growth_rate_per_tau)
+from flagella_gym.physics.stability import (
+    activity_for_epsilon,
+    frequency_per_tau,
+    growth_rate_per_tau,
+)
 from flagella_gym.simulation import SolverOptions, simulate_rd
 
 MU, ETA, ZETA = 100.0, 0.14, 0.3

@@ -1,5 +1,6 @@
 """rerun recordings: read back with rerun's own API, solver failures, vector-env workers."""
 
+import json
 import os
 import subprocess
 import sys
@@ -9,9 +10,12 @@ import numpy as np
 import pytest
 
 import flagella_gym  # noqa: F401
+from flagella_gym.cli import main
 from flagella_gym.numerics.solver import SolverFailure
+from flagella_gym.parameters import preset
 from flagella_gym.recording import RecordEpisode, record_result
 from flagella_gym.recording.reading import read_columns, read_scalars, read_tensor
+from flagella_gym.simulation import SolverOptions, simulate
 
 CHEMOTAXIS = "flagella_gym/Chemotaxis-v0"
 RERUN = os.path.join(os.path.dirname(sys.executable), "rerun")
@@ -75,7 +79,7 @@ def test_solver_failure_still_leaves_a_readable_recording(tmp_path):
     env = RecordEpisode(gym.make(CHEMOTAXIS, model="decoupled"), str(tmp_path), name_prefix="f")
     env.reset(seed=1)
     env.step(np.zeros(2, np.float32))
-    sim = env.unwrapped._sim
+    sim = env.unwrapped.simulation
 
     def fail(t):
         raise SolverFailure("injected: too much work", sim.t)
@@ -111,8 +115,6 @@ def test_recording_in_two_async_workers_writes_two_valid_files(tmp_path):
 
 
 def test_simulation_result_recording(tmp_path):
-    from flagella_gym.parameters import preset
-    from flagella_gym.simulation import SolverOptions, simulate
     params = preset("bull-sperm", sp=1.0)
     ds = simulate("decoupled", params, 2.0, options=SolverOptions(points=31), save_every=0.1)
     path = record_result(ds, str(tmp_path / "sim.rrd"), max_frames=10)
@@ -130,9 +132,7 @@ def test_demo_writes_a_verified_recording_and_a_picture(tmp_path, capsys):
     demo's seed to the source; the recording and the picture are written, and recording did
     not change the episode: `evaluate --json` on the same seed, unrecorded, in a worker
     process, ends identically."""
-    import json
 
-    from flagella_gym.cli import main
     assert main(["demo", "--out", str(tmp_path)]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["policy"] == "shipped PPO policy"

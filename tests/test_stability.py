@@ -1,4 +1,4 @@
-"""Linear stability formulas against MODEL.md's check values and independent linearisations:
+"""Linear stability formulas against docs/model.md's check values and independent linearisations:
 eigenvalues of the element's ODE, of the RD model's leading mode, and of the package's own
 discretised residual."""
 
@@ -24,7 +24,7 @@ def test_paper_epsilons(name, epsilon):
     assert st.bifurcation_parameter(preset(name)) == pytest.approx(epsilon, abs=0.05)
 
 
-# -- independent linearisations (written here from MODEL.md's equations, numerically) ----------
+# -- independent linearisations (written here from docs/model.md's equations, numerically) ----------
 
 F_STAR = 2.0
 
@@ -80,7 +80,7 @@ def test_element_threshold_against_its_linearised_ode():
 
 def test_flagellum_threshold_growth_and_frequency_against_the_linearised_mode():
     crit = _onset(lambda mu_a: _flagellum_mode_eigenvalues(mu_a, 100.0, ETA, ZETA), 100.0, 1e4)
-    assert crit == pytest.approx(1275.0, rel=1e-3)                 # MODEL.md's check value
+    assert crit == pytest.approx(1275.0, rel=1e-3)                 # docs/model.md's check value
     assert st.critical_activity(100.0, ETA, ZETA) == pytest.approx(crit, rel=1e-9)
     for epsilon in (-0.1, 0.1, 0.3):
         lam = _flagellum_mode_eigenvalues((1 + epsilon) * crit, 100.0, ETA, ZETA)

@@ -12,10 +12,18 @@ import numpy as np
 import pytest
 
 from flagella_gym.analysis.fitting import fit
-from flagella_gym.analysis.waveforms import (ModeData, beat_plane_projection, centreline_angles,
-                                             load_mode)
+from flagella_gym.analysis.waveforms import (
+    ModeData,
+    beat_plane_projection,
+    centreline_angles,
+    load_mode,
+)
+from flagella_gym.parameters import MotorParams
+from flagella_gym.results import head_frame_centreline
+from flagella_gym.simulation import SolverOptions, simulate_rd
 from flagella_gym.sweeps import SweepSpec, SweepStore, load_spec, run_sweep
 from flagella_gym.sweeps.runner import execute
+from flagella_gym.sweeps.spec import Run
 
 SPEC_TOML = """
 model = "rd"
@@ -95,7 +103,6 @@ def test_sweep_killed_mid_way_resumes_to_the_serial_result(tmp_path, spec_file):
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     from flagella_gym.sweeps.dask_driver import run_runs
-    from flagella_gym.sweeps.spec import Run
     good = Run("rd", {"mu": 100.0, "mu_a": 2000.0, "eta": 0.34, "zeta": 0.6}, 5.0, 21, 1e-6,
                0.05, "mode")
     bad = Run("rd", {"mu": 100.0, "mu_a": 2000.0, "eta": 1.5, "zeta": 0.6}, 5.0, 21, 1e-6,
@@ -113,7 +120,6 @@ def test_beat_plane_projection_recovers_a_tilted_planar_beat():
     s = np.linspace(0.0, 1.0, 60)
     t = np.arange(200) / 90.0
     psi = 0.5 * np.sin(2 * np.pi * 10.0 * t[:, None] - 6.0 * s[None, :])
-    from flagella_gym.results import head_frame_centreline
     x, y = head_frame_centreline(psi, s)
     rot = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0]
     points = np.stack([x, y, np.zeros_like(x)], -1) @ rot.T   # beat plane tilted in 3D
@@ -139,8 +145,6 @@ def load_spec_text(text, folder):
 
 def _noisy_waveform(mu_a, zeta, seed=1):
     """The RD beat at (μ 100, μa, η 0.34, ζ), second half of 30 τ, with 0.05 rad noise."""
-    from flagella_gym.parameters import MotorParams
-    from flagella_gym.simulation import SolverOptions, simulate_rd
     ds = simulate_rd(MotorParams(mu=100.0, mu_a=mu_a, eta=0.34, zeta=zeta), 30.0,
                      options=SolverOptions(points=31), save_every=0.02)
     psi = ds["gamma"].values[ds.sizes["time"] // 2:]
@@ -173,7 +177,6 @@ def test_csv_and_mat_waveforms_fit_like_the_npz(tmp_path, fit_store):
     a tilted beat plane, (points, frames)): each fits to the same grid point."""
     from scipy.io import savemat
 
-    from flagella_gym.results import head_frame_centreline
     psi = _noisy_waveform(2500.0, 0.4, seed=2)
     t = 0.02 * np.arange(len(psi))
     np.savez(tmp_path / "beat.npz", psi=psi, dt=0.02)

@@ -1,4 +1,4 @@
-"""The free swimmer (chemoEH and decoupled) against the paper and MODEL.md's measurements."""
+"""The free swimmer (chemoEH and decoupled) against the paper and docs/model.md's measurements."""
 
 import math
 import pickle
@@ -10,6 +10,7 @@ from flagella_gym.analysis import r_squared
 from flagella_gym.analysis.summary import mode_of
 from flagella_gym.analysis.swimming import force_balance, swimming_measures
 from flagella_gym.parameters import SwimmerParams, preset
+from flagella_gym.physics.decoupled import rigid_body_velocity, rigid_body_velocity_one
 from flagella_gym.physics.stability import activity_for_epsilon
 from flagella_gym.simulation import Simulation, simulate
 
@@ -19,7 +20,7 @@ def test_chemoeh_beat_equals_rd_in_the_decoupling_region(bull_swimmers):
     assert ds.attrs["status"] == "completed"
     assert r_squared(mode_of(bull_swimmers["rd"]).mode, mode_of(ds).mode) >= 0.99
     # Paper: Ĥ = 3.4e-4 at the bull-sperm set, Sp = 1 (two digits; its run length and
-    # window are not given); MODEL.md's independent implementation: 3.55e-4 (101 points, IDA).
+    # window are not given); docs/model.md's independent implementation: 3.55e-4 (101 points, IDA).
     h = swimming_measures(ds)["decoupling_ratio"]
     assert h == pytest.approx(3.4e-4, rel=0.1)
     assert h == pytest.approx(3.55e-4, rel=0.05)
@@ -27,7 +28,7 @@ def test_chemoeh_beat_equals_rd_in_the_decoupling_region(bull_swimmers):
 
 def test_bull_sperm_swims_head_first_at_the_measured_speed(bull_swimmers):
     m = swimming_measures(bull_swimmers["chemoeh", 0.0])
-    # MODEL.md, independent implementation: v^h = 0.0266 L/τ head first, q = 6.16.
+    # docs/model.md, independent implementation: v^h = 0.0266 L/τ head first, q = 6.16.
     assert m["head_first"]  # opposite to the base-to-tip wave
     assert m["head_velocity"] == pytest.approx(0.0266, rel=0.03)
     assert m["wavenumber"] == pytest.approx(6.16, rel=0.05)
@@ -35,7 +36,7 @@ def test_bull_sperm_swims_head_first_at_the_measured_speed(bull_swimmers):
 
 
 def _spheroid_coefficients(major, minor):
-    """(c_T, c_N, c_Ω) of a prolate spheroid (MODEL.md)."""
+    """(c_T, c_N, c_Ω) of a prolate spheroid (docs/model.md)."""
     e = math.sqrt(1.0 - (minor / major) ** 2)
     ell = math.log((1 + e) / (1 - e))
     return (8 * e**3 / (3 * (-2 * e + (1 + e * e) * ell)),
@@ -45,7 +46,7 @@ def _spheroid_coefficients(major, minor):
 
 def _rotation_rate(gamma, gamma_t, s, p):
     """Ω (rad/τ) of a free swimmer whose head-frame beat is γ (m,), γ_t (m,): zero force and
-    torque under RFT (ξt = ξn/2) plus the head's drag, written here from MODEL.md alone."""
+    torque under RFT (ξt = ξn/2) plus the head's drag, written here from docs/model.md alone."""
     h = s[1] - s[0]
     weights = np.full(len(s), h)
     weights[[0, -1]] = h / 2
@@ -139,7 +140,7 @@ def test_decoupled_balance_converges_with_the_check_resolution():
 
 def test_internal_forces_move_the_flagellum_inextensibly(bull_swimmers):
     """The velocity that the internal forces give through RFT, u_n = (N_s + T θ_s)/Sp⁴ and
-    u_t = 2 (T_s − N θ_s)/Sp⁴, satisfies ∂s u_t − θ_s u_n = 0 (MODEL.md): the tension
+    u_t = 2 (T_s − N θ_s)/Sp⁴, satisfies ∂s u_t − θ_s u_n = 0 (docs/model.md): the tension
     equation holds on the saved N, T, θ, to the finite differences' error (a sign flip in
     the tension's coupling leaves a residual ~5× the terms)."""
     ds = bull_swimmers["chemoeh", 0.0].sel(time=slice(30, None))
@@ -191,7 +192,7 @@ def test_chunks_parameter_changes_and_snapshots():
 
 
 def test_swimmer_viscosity_trend():
-    """μ = 100, μa = 2800 (MODEL.md: Ĥ 2.6e-4, 0.021, 0.15; v^h 0.0265, 0.0262, 0.0248)."""
+    """μ = 100, μa = 2800 (docs/model.md: Ĥ 2.6e-4, 0.021, 0.15; v^h 0.0265, 0.0262, 0.0248)."""
     measures = [swimming_measures(simulate(
         "chemoeh", SwimmerParams(mu=100.0, mu_a=2800.0, eta=0.34, zeta=0.6, sp=sp), 60.0))
         for sp in (1.0, 3.0, 5.0)]
@@ -217,7 +218,6 @@ def test_chemoeh_pose_is_base_point_and_head_angle():
 @pytest.mark.parametrize("sp, theta0", [(1.0, 0.0), (3.0, 0.7)])
 def test_compiled_rigid_body_velocity_matches_the_vectorised_balance(sp, theta0):
     """The driver's compiled per-shape solve against the numpy one used for saved runs."""
-    from flagella_gym.physics.decoupled import rigid_body_velocity, rigid_body_velocity_one
     params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=sp)
     s = np.linspace(0.0, 1.0, 41)
     gamma = 1.2 * np.sin(6.0 * s + 0.3) + 0.4 * s

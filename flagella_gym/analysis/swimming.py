@@ -5,7 +5,7 @@
 * distance per beat, heading drift (rad/τ) and path curvature (drift / v^h, 1/L, signed:
   positive turns counter-clockwise);
 * decoupling ratio Ĥ = std(N) / std(μγ) over the window and arclength;
-* wavenumber q by the autocorrelation of the shape along s (MODEL.md).
+* wavenumber q by the autocorrelation of the shape along s (docs/model.md).
 """
 
 from __future__ import annotations
@@ -31,11 +31,11 @@ def head_centre(ds: xr.Dataset) -> np.ndarray:
 
 
 def wavenumber(angle: np.ndarray, s: np.ndarray) -> float:
-    """q from the autocorrelation along s of a tangent angle ``angle`` (n_t, m) (MODEL.md).
+    """q from the autocorrelation along s of a tangent angle ``angle`` (n_t, m) (docs/model.md).
 
     A_k = ⟨Σ_i θ(s_{i+k}) θ(s_i)⟩_t; the interior extremum of largest magnitude gives the
     wavelength (a peak at k: λ = k h; a valley: λ = 2 k h, less than one wave fits).  Use the
-    lab-frame θ of a swimmer: that is the paper's (and MODEL.md's check value's) convention.
+    lab-frame θ of a swimmer: that is the paper's (and docs/model.md's check value's) convention.
     """
     m = angle.shape[1]
     h = float(s[1] - s[0])

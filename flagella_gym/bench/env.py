@@ -29,7 +29,7 @@ __all__ = ["run_env_bench"]
 def _env_run(model: str, steps: int, seed: int) -> tuple[float, list[np.ndarray], object]:
     env = gym.make(ENV_ID, model=model).unwrapped
     env.reset(seed=seed)
-    start_snapshot = env._sim.snapshot()
+    start_snapshot = env.simulation.snapshot()
     rng = np.random.default_rng(seed)
     actions = [rng.uniform(-1, 1, size=env.action_space.shape) for _ in range(steps)]
     start = time.perf_counter()

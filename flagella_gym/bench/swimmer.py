@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 
 from ..analysis.swimming import swimming_measures
+from ..models import get_model
 from ..parameters import SwimmerParams, preset
 from ..simulation import SolverOptions, simulate
 
@@ -20,12 +21,12 @@ MODELS = ("rd", "chemoeh", "decoupled")
 
 
 def _walls(t_end: float, integrator: str, log) -> tuple[dict, dict]:
-    motor = preset("bull-sperm")
-    swimmer = SwimmerParams(**motor.as_dict(), sp=1.0)
     options = SolverOptions(integrator=integrator)
     walls, results = {}, {}
     for model in MODELS:
-        params = motor if model == "rd" else swimmer
+        # bull sperm, at Sp = 1 (the default) for the swimmers
+        params = preset("bull-sperm",
+                        swimmer=issubclass(get_model(model).params_type, SwimmerParams))
         simulate(model, params, 0.5, options=options)  # compile outside the timings
         start = time.perf_counter()
         results[model] = simulate(model, params, t_end, options=options)

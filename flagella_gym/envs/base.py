@@ -28,6 +28,7 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
+from ..models import get_model, model_names
 from ..numerics.solver import SolverFailure
 from ..parameters import SwimmerParams, check_range, preset
 from ..simulation import Simulation, SolverOptions
@@ -37,6 +38,11 @@ __all__ = ["SwimmerEnv", "ACTION_NAMES"]
 
 ACTION_NAMES = ("activity", "viscosity", "asymmetry")
 OBS_BOUND = 5.0
+
+
+def swimmer_models() -> tuple[str, ...]:
+    """The registered models that swim (their parameters are SwimmerParams)."""
+    return tuple(n for n in model_names() if issubclass(get_model(n).params_type, SwimmerParams))
 
 
 def default_params() -> SwimmerParams:
@@ -70,8 +76,9 @@ class SwimmerEnv(gym.Env):
                  params: SwimmerParams | None = None, activity_span: float = 1.5,
                  viscosity_span: float = 2.0, max_curvature: float = 0.5, points: int = 51,
                  integrator: str = "bdf", render_mode: str | None = None):
-        if model not in ("chemoeh", "decoupled"):
-            raise ValueError(f"model must be 'chemoeh' or 'decoupled', got {model!r}")
+        swimmers = swimmer_models()
+        if model not in swimmers:
+            raise ValueError(f"model must be one of {swimmers}, got {model!r}")
         actions = tuple(actions)
         if not actions or any(a not in ACTION_NAMES for a in actions) or len(set(actions)) < len(actions):
             raise ValueError(f"actions must be distinct names from {ACTION_NAMES}, got {actions!r}")
@@ -107,6 +114,7 @@ class SwimmerEnv(gym.Env):
         self._action = np.zeros(len(actions))
         self._last_obs = np.zeros(size, np.float32)
         self._path: list[np.ndarray] = []
+        self._advanced: str | None = None   # see set_advanced
 
     # -- task hooks (overridden by subclasses) -----------------------------------------
     def _extra_size(self) -> int:
@@ -182,6 +190,7 @@ class SwimmerEnv(gym.Env):
         heading = float(self.np_random.uniform(-math.pi, math.pi))
         snap = place(cycle.snapshots[phase], 0.0, 0.0, heading)
         self._sim = Simulation.restore(snap)
+        self._advanced = None
         self._t0 = self._sim.t
         self._action = np.zeros(len(self.action_names))
         self._on_reset()
@@ -190,15 +199,22 @@ class SwimmerEnv(gym.Env):
         return self._last_obs.copy(), self._info(self.head_state(), solver_failed=False)
 
     def step(self, action):
-        failure = self._begin_step(action)
-        if not failure:
-            failure = self._advance_simulation()
-        return self._end_step(failure)
+        """Apply ``action``, hold it for one control interval, then observe and reward.
 
-    # A step in three phases, so that a batched vector env can advance many swimmers'
-    # simulations together between the first and the last (see .batched).
-    def _begin_step(self, action) -> str:
-        """Validate, clip and apply ``action``; returns a failure reason ('' if none)."""
+        A step has three public phases: :meth:`begin_step` (apply the action),
+        :meth:`advance_simulation` (integrate) and :meth:`finish_step` (observation, reward,
+        episode end, info).  A batched driver (:mod:`.batched`) runs the first two for many
+        envs at once and tells each env with :meth:`set_advanced`; its step then only finishes.
+        """
+        if self._advanced is not None:
+            failure, self._advanced = self._advanced, None
+        else:
+            failure = self.begin_step(action) or self.advance_simulation()
+        return self.finish_step(failure)
+
+    def begin_step(self, action) -> str:
+        """Phase 1: validate, clip and apply ``action``; returns a failure reason ('' if
+        none)."""
         action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action!r}")
@@ -212,16 +228,23 @@ class SwimmerEnv(gym.Env):
             return str(exc)
         return ""
 
-    def _target_time(self) -> float:
-        """Simulated time at the end of this step, τ."""
+    def target_time(self) -> float:
+        """Simulated time at the end of the step in progress, τ."""
         return self._sim.t + self.control_interval
 
-    def _advance_simulation(self) -> str:
-        """Hold the action for one control interval; returns a failure reason ('' if none)."""
-        return self._sim.try_advance(self._target_time())
+    def advance_simulation(self) -> str:
+        """Phase 2: hold the action for one control interval; returns a failure reason ('' if
+        none)."""
+        return self._sim.try_advance(self.target_time())
 
-    def _end_step(self, failure: str):
-        """Observation, reward, episode end and info after the simulation was advanced."""
+    def set_advanced(self, failure: str) -> None:
+        """Phases 1 and 2 of the next step were done outside (by a batched driver), with
+        ``failure`` ('' if none): the next :meth:`step` only finishes."""
+        self._advanced = failure
+
+    def finish_step(self, failure: str):
+        """Phase 3: observation, reward, episode end and info after the simulation was
+        advanced (or failed with reason ``failure``); the return value of :meth:`step`."""
         before = self._before
         if failure:
             info = self._info(before, solver_failed=True)

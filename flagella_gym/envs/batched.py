@@ -3,10 +3,11 @@
 ``gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=8, model="decoupled")`` (the ids'
 ``vector_entry_point``) returns a :class:`BatchedSwimmerEnv`.  It behaves as
 ``SyncVectorEnv`` over the same single envs -- same spaces, seeds, autoreset modes and info
-layout, and the same episodes bit for bit -- but each step applies every swimmer's action,
-then advances all simulations together with
-:func:`flagella_gym.simulation_batch.advance_all` (the compiled BDF integrator over a stack of
-swimmers, threads across cores), then computes observations and rewards.  The per-swimmer
+layout, and the same episodes bit for bit (it *is* a ``SyncVectorEnv``, whose step runs
+unchanged) -- but before that step applies every swimmer's action and advances all
+simulations together with :func:`flagella_gym.simulation_batch.advance_all` (the compiled BDF
+integrator over a stack of swimmers, threads across cores); each env's own step then only
+computes its observation and reward.  The per-swimmer
 Python round trips (one per decoupled sub-step of 0.01 τ) disappear, and the swimmers share
 the cores.  Simulations on ``integrator="ida"`` still work, advanced one by one.
 """
@@ -18,7 +19,7 @@ from typing import Any, Callable
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from gymnasium.vector.utils import concatenate, iterate
+from gymnasium.vector.utils import iterate
 
 from ..simulation_batch import advance_all
 
@@ -44,39 +45,37 @@ class BatchedSwimmerEnv(SyncVectorEnv):
             (lambda: gym.make(env_id, **kwargs)) for _ in range(num_envs)]
         super().__init__(makers, autoreset_mode=autoreset_mode)
 
+    def reset(self, *, seed=None, options=None):
+        """As ``SyncVectorEnv.reset``."""
+        result = super().reset(seed=seed, options=options)
+        self._episode_over = np.zeros(self.num_envs, dtype=bool)
+        return result
+
     def step(self, actions):
-        """As ``SyncVectorEnv.step``: apply every action, advance all swimmers in one compiled
-        call, then observations, rewards and autoresets per swimmer."""
-        infos: dict[str, Any] = {}
-        stepping: list[tuple[int, str]] = []
+        """As ``SyncVectorEnv.step``, whose own logic (autoreset modes, info layout) runs
+        unchanged: first every swimmer that this step advances applies its action
+        (:meth:`~.base.SwimmerEnv.begin_step`), all of them are advanced in one compiled call,
+        and each env is told (:meth:`~.base.SwimmerEnv.set_advanced`) so that its ``step``
+        only finishes."""
+        # In next-step mode an env whose episode ended last step is reset, not stepped.
+        skip = (self._episode_over if self.autoreset_mode == AutoresetMode.NEXT_STEP
+                else np.zeros(self.num_envs, dtype=bool))
+        moving = []
         for i, action in enumerate(iterate(self.action_space, actions)):
-            if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
-                self._env_obs[i], env_info = self.envs[i].reset()
-                self._rewards[i] = 0.0
-                self._terminations[i] = self._truncations[i] = False
-                infos = self._add_info(infos, env_info, i)
+            if skip[i]:
                 continue
-            if self.autoreset_mode == AutoresetMode.DISABLED:
-                assert not self._autoreset_envs[i], f"{self._autoreset_envs=}"
-            stepping.append((i, self.envs[i].unwrapped._begin_step(action)))
-        moving = [i for i, failure in stepping if not failure]
-        units = [self.envs[i].unwrapped for i in moving]
-        reasons = dict(zip(moving, advance_all([u._sim for u in units],
-                                               [u._target_time() for u in units])))
-        for i, failure in stepping:
-            (self._env_obs[i], self._rewards[i], self._terminations[i], self._truncations[i],
-             env_info) = self.envs[i].unwrapped._end_step(failure or reasons[i])
-            if (self.autoreset_mode == AutoresetMode.SAME_STEP
-                    and (self._terminations[i] or self._truncations[i])):
-                infos = self._add_info(infos, {"final_obs": self._env_obs[i],
-                                               "final_info": env_info}, i)
-                self._env_obs[i], env_info = self.envs[i].reset()
-            infos = self._add_info(infos, env_info, i)
-        self._observations = concatenate(self.single_observation_space, self._env_obs,
-                                         self._observations)
-        self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
-        return (self._observations.copy(), np.copy(self._rewards), np.copy(self._terminations),
-                np.copy(self._truncations), infos)
+            unit = self.envs[i].unwrapped
+            failure = unit.begin_step(action)
+            if failure:
+                unit.set_advanced(failure)
+            else:
+                moving.append(unit)
+        reasons = advance_all([u.simulation for u in moving], [u.target_time() for u in moving])
+        for unit, reason in zip(moving, reasons):
+            unit.set_advanced(reason)
+        result = super().step(actions)
+        self._episode_over = np.logical_or(result[2], result[3])
+        return result
 
 
 def chemotaxis_vector_env(num_envs: int = 1, **kwargs: Any) -> BatchedSwimmerEnv:

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..analysis.modes import fundamental_mode
 from ..parameters import MotorParams
-from ..physics import chemoeh
+from ..models import get_model
 from ..simulation import Simulation, Snapshot, SolverOptions
 
 __all__ = ["LimitCycle", "limit_cycle", "place", "cache_dir"]
@@ -94,26 +94,19 @@ def limit_cycle(model: str, params: MotorParams, options: SolverOptions = Solver
             with os.fdopen(fd, "wb") as handle:
                 np.savez(handle, period=period, y=ys, yp=yps, t=times)
             os.replace(tmp, path)
-    zero = np.zeros(3)
-    snaps = tuple(Snapshot(model, params, options, float(t), y, yp, zero)
+    body = get_model(model).new_body(params)   # the state's own pose (chemoEH: in y)
+    snaps = tuple(Snapshot(model, params, options, float(t), y, yp, body.pose(y))
                   for t, y, yp in zip(times, ys, yps))
     return LimitCycle(model, params, options, period, snaps)
 
 
 def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
-    """``snapshot`` moved rigidly so its base is at (x, y) and its head angle is ``heading``.
+    """``snapshot`` moved rigidly so its base is at (x, y) and its head angle is ``heading``
+    (the model's body knows how: :meth:`~flagella_gym.models.protocol.Body.place`).
 
-    Internal forces and shear are frame-invariant; only the pose and the base velocity rotate.
+    A step history is not moved with the state: the placed snapshot starts a fresh one.
     """
-    if snapshot.model != "chemoeh":
-        return dataclasses.replace(snapshot, pose=np.array([x, y, heading]))
-    # a step history is not rotated with the state: the placed state starts a fresh one
-    state, rate = snapshot.y.copy(), snapshot.yp.copy()
-    ix, iy, it = chemoeh.X0, chemoeh.Y0, chemoeh.THETA0
-    turn = heading - state[it]
-    c, s = np.cos(turn), np.sin(turn)
-    state[ix], state[iy] = x, y
-    state[it] = heading
-    rate[ix], rate[iy] = c * rate[ix] - s * rate[iy], s * rate[ix] + c * rate[iy]
-    return dataclasses.replace(snapshot, y=state, yp=rate, history=None, body_cache=None)
-
+    body = get_model(snapshot.model).new_body(snapshot.params)
+    state, rate, pose = body.place(snapshot.y, snapshot.yp, snapshot.pose, (x, y, heading))
+    return dataclasses.replace(snapshot, y=state, yp=rate, pose=pose, history=None,
+                               body=None)

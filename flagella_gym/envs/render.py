@@ -16,7 +16,7 @@ __all__ = ["render_frame"]
 
 def render_frame(env, size: int = 480, half_width: float = 6.0) -> np.ndarray:
     """(size, size, 3) uint8 image centred on the head, ``half_width`` L each side."""
-    fields = env._sim.fields()
+    fields = env.simulation.fields()
     head = env.head_state()["head"]
     fig = plt.figure(figsize=(size / 100, size / 100), dpi=100)
     ax = fig.add_axes((0, 0, 1, 1))

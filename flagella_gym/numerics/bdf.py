@@ -15,8 +15,9 @@ and resumes after it.  So the compiled path is as robust as IDA;
 ``statistics()["ida_fallbacks"]`` counts the hand-overs (at the bull-sperm set about one per
 2.5 τ, RD and chemoEH alike; at the grid's costliest corners one per 0.08 τ).
 
-The integrator's state is plain numpy arrays (``arrays``), so many solvers can be stacked and
-advanced in one compiled call (:mod:`flagella_gym.simulation_batch`).
+The integrator's state and configuration are the kernel's named structures (``state``, a
+:class:`~.bdf_kernel.BDFState`; ``config``, a :class:`~.bdf_kernel.BDFConfig`), so many solvers
+can be stacked and advanced in one compiled call (:mod:`.bdf_stack`).
 """
 
 from __future__ import annotations
@@ -47,8 +48,7 @@ class BDFHistory:
     copies, so that a solver resumed from them takes the same steps as the original.
 
     Attributes:
-        arrays: the kernel's arrays (difference array ``D`` (8, n), Jacobian halves, LU
-            factors and pivots, scalars ``sc``, counters ``cnt``; see :mod:`.bdf_kernel`).
+        state: a copy of the kernel's :class:`~.bdf_kernel.BDFState`.
         stats: outputs, restarts, wall time and IDA hand-overs so far.
         pending_status: a kernel status not yet handled (see ``BDFSolver.pending_status``).
         window: the IDA hand-over window in progress, as its start (t, y (n,), y' (n,)) and
@@ -56,7 +56,7 @@ class BDFHistory:
             window from its start to t, which IDA does with the same internal steps.
     """
 
-    arrays: dict
+    state: kernel.BDFState
     stats: SolverStats
     pending_status: int
     window: tuple[float, np.ndarray, np.ndarray, float] | None
@@ -95,13 +95,15 @@ class BDFSolver(OutputState):
                             else np.asarray(nonnegative, dtype=bool))
         self.rtol = float(rtol)
         self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
-        self.max_steps = int(max_steps)
-        self.arrays = kernel.new_state(n, self.lband, self.uband)
+        self.config = kernel.BDFConfig(self._model, self.params, self.atol, self.rtol,
+                                       self.algebraic, self.nonnegative, self.lband,
+                                       self.uband, self.plan, int(max_steps))
+        self.state = kernel.new_state(n, self.lband, self.uband)
         self.stats = SolverStats(extra={"ida_fallbacks": 0})
         self._fallback: DAESolver | None = None
         self._ida_until: float | None = None     # end of the current IDA window
         self._window_start: tuple[float, np.ndarray, np.ndarray] | None = None
-        #: Status of a kernel call made on this solver's arrays from outside (a batched
+        #: Status of a kernel call made on this solver's state from outside (a batched
         #: driver); the next :meth:`advance` handles it as its own first kernel call would.
         self.pending_status = 0
         self._y, self._yp = np.empty(n), np.empty(n)
@@ -110,9 +112,18 @@ class BDFSolver(OutputState):
         self.stats.restarts = 0
 
     # -- state ------------------------------------------------------------------------
+    @property
+    def max_steps(self) -> int:
+        """Internal steps allowed per output."""
+        return self.config.max_steps
+
+    @max_steps.setter
+    def max_steps(self, value: int) -> None:
+        self.config = self.config._replace(max_steps=int(value))
+
     def statistics(self) -> dict:
         """Counters so far: outputs, restarts, wall time, steps, residual and Jacobian evals."""
-        cnt = self.arrays["cnt"]
+        cnt = self.state.cnt
         stats = SolverStats(int(cnt[kernel.C_RES]), self.stats.outputs, self.stats.restarts,
                             self.stats.wall_time_s, dict(self.stats.extra))
         stats.add_counters({k: int(v) for k, v in zip(kernel.COUNTER_NAMES, cnt)})
@@ -140,16 +151,12 @@ class BDFSolver(OutputState):
         rows of ``Y`` (k, n); the same trajectory as :meth:`advance` per time, in far fewer
         Python calls.  Returns (rows written, the failure that stopped it or None)."""
         k = 0
-        a = self.arrays
         YP = np.empty_like(Y)
         while k < len(times):
             if not (self.pending_status or self.in_ida_window):
                 start = _time.perf_counter()
-                status, done = kernel.advance_outputs(
-                    self._model, self.params, times[k:], a["D"], a["fy"], a["fyp"], a["lu"],
-                    a["piv"], a["sc"], a["cnt"], self.atol, self.rtol, self.algebraic,
-                    self.nonnegative, self.lband, self.uband, self.plan, self.max_steps,
-                    Y[k:], YP[k:])
+                status, done = kernel.advance_outputs(self.config, self.state, times[k:],
+                                                      Y[k:], YP[k:])
                 self.stats.wall_time_s += _time.perf_counter() - start
                 k += done
                 self.stats.outputs += done
@@ -190,11 +197,7 @@ class BDFSolver(OutputState):
             status = 0
 
     def _run_kernel(self, t: float) -> int:
-        a = self.arrays
-        return kernel.advance(self._model, self.params, t, a["D"], a["fy"], a["fyp"], a["lu"],
-                              a["piv"], a["sc"], a["cnt"], self.atol, self.rtol,
-                              self.algebraic, self.nonnegative, self.lband, self.uband,
-                              self.plan, self.max_steps, self._y_next, self._yp_next)
+        return kernel.advance(self.config, self.state, t, self._y_next, self._yp_next)
 
     def _open_ida_window(self) -> None:
         """Hand the next ``fallback_span`` τ, from the last accepted BDF step, to IDA.
@@ -202,10 +205,9 @@ class BDFSolver(OutputState):
         The window is fixed by that step alone, not by the output times, so chunked and
         one-piece runs stay identical; IDA's own outputs are interpolated too.
         """
-        a = self.arrays
-        t_int = float(a["sc"][kernel.S_T])
+        t_int = float(self.state.sc[kernel.S_T])
         y_int, yp_int = np.empty_like(self._y), np.empty_like(self._y)
-        kernel.interpolate(a["D"], a["sc"], t_int, y_int, yp_int)
+        kernel.interpolate(self.state.D, self.state.sc, t_int, y_int, yp_int)
         self._start_window(t_int, y_int, yp_int, t_int + self.fallback_span)
         self.stats.extra["ida_fallbacks"] += 1
 
@@ -229,14 +231,13 @@ class BDFSolver(OutputState):
         :meth:`resume` needs); taking them changes nothing in this solver."""
         window = (None if self._ida_until is None
                   else (*self._window_start, self._ida_until))
-        return BDFHistory({k: v.copy() for k, v in self.arrays.items()},
-                          copy.deepcopy(self.stats), int(self.pending_status), window)
+        return BDFHistory(self.state.copy(), copy.deepcopy(self.stats),
+                          int(self.pending_status), window)
 
     def resume(self, history: BDFHistory) -> None:
         """Continue with ``history`` (taken from a solver at this solver's current t, y, y'),
         so that this solver steps exactly as that one goes on to do."""
-        for name, value in history.arrays.items():
-            self.arrays[name][...] = value
+        self.state.assign(history.state)
         self.stats = copy.deepcopy(history.stats)
         self.pending_status = history.pending_status
         self._ida_until = self._window_start = None
@@ -246,11 +247,22 @@ class BDFSolver(OutputState):
             if self.t > t0:
                 self._fallback.advance(self.t)
 
+    def take_batched(self, state: kernel.BDFState, t: float, y: np.ndarray, yp: np.ndarray,
+                     outputs: int, status: int, wall: float) -> None:
+        """Continue from a batched kernel call (:mod:`.bdf_stack`): its ``state`` row, the
+        output (y, y') at ``t`` after ``outputs`` outputs, a failed ``status`` that the next
+        :meth:`advance` handles as its own first kernel call would, ``wall`` seconds."""
+        self.state.assign(state)
+        self._y[:], self._yp[:] = y, yp
+        self.t = float(t)
+        self.stats.outputs += outputs
+        self.stats.wall_time_s += wall
+        self.pending_status = status
+
     def finish(self, status: int, t: float) -> None:
         """Take over the output of a kernel call to ``t``."""
         if status != kernel.OK:
-            raise SolverFailure(kernel.STATUS_MESSAGES[status],
-                                float(self.arrays["sc"][kernel.S_T]))
+            raise SolverFailure(kernel.STATUS_MESSAGES[status], float(self.state.sc[kernel.S_T]))
         self._y[:] = self._y_next
         self._yp[:] = self._yp_next
         self.t = float(t)
@@ -273,15 +285,15 @@ class BDFSolver(OutputState):
 
     def _reset_history(self, t: float, y: np.ndarray, yp: np.ndarray) -> np.ndarray:
         """Start a fresh step history at (t, y, y'); returns the (clipped) y used."""
-        a = self.arrays
+        st = self.state
         y = np.array(y, dtype=float)
         y[self.nonnegative] = np.maximum(y[self.nonnegative], 0.0)
-        for name in ("D", "fy", "fyp", "lu", "piv", "sc"):
-            a[name][...] = 0
-        a["D"][0] = y
-        a["D"][1] = yp
-        a["sc"][kernel.S_T] = t
-        a["sc"][kernel.S_START] = 1.0
+        for array in (st.D, st.fy, st.fyp, st.lu, st.piv, st.sc):   # the counters go on
+            array[...] = 0
+        st.D[0] = y
+        st.D[1] = yp
+        st.sc[kernel.S_T] = t
+        st.sc[kernel.S_START] = 1.0
         self.pending_status = 0
         self._ida_until = self._window_start = None
         return y

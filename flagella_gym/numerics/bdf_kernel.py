@@ -16,14 +16,18 @@ while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (dif
 quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic
 unknowns are excluded from the error test, as IDA's ``suppressalg``.
 
-All integrator state lives in plain arrays so that a Python object (:mod:`.bdf`) can own it or
-stack it for many swimmers (:mod:`.batch_kernel`).  Scalars are kept in ``sc`` (indices
-``S_*``), counters in ``cnt`` (indices ``C_*``).
+The integrator's state is a :class:`BDFState` (named arrays: the difference array, the
+Jacobian halves, the LU factors, scalars ``sc`` (indices ``S_*``) and counters ``cnt``
+(indices ``C_*``)) and its configuration a :class:`BDFConfig` (model, parameters, tolerances,
+masks, band, column plan); numba takes both NamedTuples in cached functions, so a Python object
+(:mod:`.bdf`) can own them and a stack of them (:mod:`.bdf_stack`) can be advanced for many
+swimmers at once (:mod:`.batch_kernel`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -31,7 +35,8 @@ import numpy as np
 from ..physics.residuals import model_residual
 from .banded import band_factor, band_solve, pivots
 
-__all__ = ["MAX_ORDER", "new_state", "advance", "advance_outputs", "interpolate", "S_T", "S_H",
+__all__ = ["BDFState", "BDFConfig", "MAX_ORDER", "new_state", "advance", "advance_outputs",
+           "interpolate", "S_T", "S_H",
            "S_ORDER", "COUNTER_NAMES", "OK", "TOO_MANY_STEPS", "STEP_TOO_SMALL", "NON_FINITE",
            "STATUS_MESSAGES"]
 
@@ -68,13 +73,57 @@ STATUS_MESSAGES = {TOO_MANY_STEPS: "too many steps before the output time",
                    NON_FINITE: "non-finite state"}
 
 
-def new_state(n: int, lband: int, uband: int) -> dict[str, np.ndarray]:
-    """Zeroed integrator arrays for n unknowns (see the module docstring)."""
+class BDFState(NamedTuple):
+    """Everything the integrator carries from step to step (n unknowns, band (l, u)).
+
+    Attributes:
+        D: modified divided differences (MAX_ORDER + 3, n); D[0] = y, D[1] = h y'.
+        fy, fyp: ∂F/∂y and ∂F/∂y' in band storage (n, l + u + 1).
+        lu: LU factors of the Newton matrix (n, 2l + u + 1); piv: pivot record (3, n).
+        sc: scalars (N_SCALARS,), indices S_*; cnt: counters (len(COUNTER_NAMES),), C_*.
+    """
+
+    D: np.ndarray
+    fy: np.ndarray
+    fyp: np.ndarray
+    lu: np.ndarray
+    piv: np.ndarray
+    sc: np.ndarray
+    cnt: np.ndarray
+
+    def copy(self) -> "BDFState":
+        return BDFState(*(a.copy() for a in self))
+
+    def assign(self, other: "BDFState") -> None:
+        """Overwrite these arrays with ``other``'s values."""
+        for mine, theirs in zip(self, other):
+            mine[...] = theirs
+
+
+class BDFConfig(NamedTuple):
+    """What the integrator is told: model number (:mod:`flagella_gym.physics.residuals`),
+    parameter vector ``params``, tolerances (``atol`` (n,), ``rtol``), masks (n,) of the
+    algebraic and the non-negative unknowns, half-bandwidths, the Jacobian's column plan
+    (:func:`~.sparsity.jacobian_plan`) and the steps allowed per output."""
+
+    model: int
+    params: np.ndarray
+    atol: np.ndarray
+    rtol: float
+    algebraic: np.ndarray
+    nonneg: np.ndarray
+    lband: int
+    uband: int
+    plan: np.ndarray
+    max_steps: int
+
+
+def new_state(n: int, lband: int, uband: int) -> BDFState:
+    """Zeroed integrator state for n unknowns (see :class:`BDFState`)."""
     width = lband + uband + 1
-    return {"D": np.zeros((MAX_ORDER + 3, n)), "fy": np.zeros((n, width)),
-            "fyp": np.zeros((n, width)), "lu": np.zeros((n, 2 * lband + uband + 1)),
-            "piv": pivots(n), "sc": np.zeros(N_SCALARS),
-            "cnt": np.zeros(len(COUNTER_NAMES), dtype=np.int64)}
+    return BDFState(np.zeros((MAX_ORDER + 3, n)), np.zeros((n, width)), np.zeros((n, width)),
+                    np.zeros((n, 2 * lband + uband + 1)), pivots(n), np.zeros(N_SCALARS),
+                    np.zeros(len(COUNTER_NAMES), dtype=np.int64))
 
 
 @numba.njit(cache=True)
@@ -410,29 +459,31 @@ def interpolate(D, sc, t_out, y_out, yp_out):
 
 
 @numba.njit(cache=True)
-def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic, nonneg,
-            lband, uband, plan, max_steps, y_out, yp_out):
-    """Step until the internal time passes ``t_out``; write y, y' there.  Returns a status.
+def advance(cfg, st, t_out, y_out, yp_out):
+    """Step the :class:`BDFState` ``st`` under :class:`BDFConfig` ``cfg`` until the internal
+    time passes ``t_out``; write y, y' (n,) there.  Returns a status.
 
     After a (re)start, D[0] = y and D[1] = y' with ``sc[S_START] = 1``; the first step size is
     chosen here (see _start).
     """
+    D, sc = st.D, st.sc
     n = D.shape[1]
     errmask = np.empty(n, dtype=np.bool_)
     n_err = 0
     for i in range(n):
-        errmask[i] = not algebraic[i]
+        errmask[i] = not cfg.algebraic[i]
         n_err += errmask[i]
     work = np.empty((12, n))
     small = np.empty((4, MAX_ORDER + 1, MAX_ORDER + 1))
     if sc[S_START] != 0.0:
-        _start(D, sc, atol, rtol, errmask, n_err, work[0])
+        _start(D, sc, cfg.atol, cfg.rtol, errmask, n_err, work[0])
     steps = 0
     while sc[S_T] < t_out:
-        if steps >= max_steps:
+        if steps >= cfg.max_steps:
             return TOO_MANY_STEPS
-        status = _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err,
-                       nonneg, lband, uband, plan, work, small)
+        status = _step(cfg.model, cfg.params, D, st.fy, st.fyp, st.lu, st.piv, sc, st.cnt,
+                       cfg.atol, cfg.rtol, errmask, n_err, cfg.nonneg, cfg.lband, cfg.uband,
+                       cfg.plan, work, small)
         if status != OK:
             return status
         steps += 1
@@ -440,23 +491,20 @@ def advance(model, p, t_out, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic
     for i in range(n):
         if not (math.isfinite(y_out[i]) and math.isfinite(yp_out[i])):
             return NON_FINITE
-        if nonneg[i] and y_out[i] < 0.0:
+        if cfg.nonneg[i] and y_out[i] < 0.0:
             y_out[i] = 0.0
     return OK
 
 
 @numba.njit(cache=True)
-def advance_outputs(model, p, times, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, algebraic,
-                    nonneg, lband, uband, plan, max_steps, Y, YP):
+def advance_outputs(cfg, st, times, Y, YP):
     """:func:`advance` to each of ``times`` (k,) in turn, writing rows of Y, YP (k, n).
 
     Returns (status, outputs written); one call for a whole run saves a Python round trip
     per output (10⁴ of them per 100 τ at the default output interval).
     """
     for k in range(times.size):
-        status = advance(model, p, times[k], D, fy, fyp, lu, piv, sc, cnt, atol, rtol,
-                         algebraic, nonneg, lband, uband, plan, max_steps, Y[k],
-                         YP[k])
+        status = advance(cfg, st, times[k], Y[k], YP[k])
         if status != OK:
             return status, k
     return OK, times.size

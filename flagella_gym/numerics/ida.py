@@ -75,8 +75,9 @@ class DAESolver(OutputState):
         self._nonnegative = nonnegative
         y0 = self._clip(np.array(y0, dtype=float))
         options: dict = {}
-        if nonnegative is not None:
-            # Full-length constraints_type (scikits-odes 3.0 mishandles constraints_idx).
+        if nonnegative is not None and np.any(nonnegative):
+            # Full-length constraints_type (scikits-odes 3.0 mishandles constraints_idx);
+            # SUNDIALS rejects an all-zero one ("illegal values"), so none without constraints.
             options["constraints_type"] = np.where(nonnegative, 1.0, 0.0)
         if first_step > 0.0:
             options["first_step_size"] = float(first_step)

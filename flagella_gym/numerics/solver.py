@@ -47,10 +47,23 @@ class SolverStats:
 
 class OutputState:
     """The state at the last output time, handed out as copies (base of both integrators,
-    which keep it in ``_y`` and ``_yp``, shape (n,))."""
+    which keep it in ``_y`` and ``_yp``, shape (n,)), and advancing through many outputs."""
 
     _y: np.ndarray
     _yp: np.ndarray
+
+    def advance(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def advance_many(self, times: np.ndarray, Y: np.ndarray) -> tuple[int, SolverFailure | None]:
+        """Advance through the increasing ``times`` (k,), writing the state at each into the
+        rows of ``Y`` (k, n); returns (rows written, the failure that stopped it or None)."""
+        for k, t in enumerate(times):
+            try:
+                Y[k] = self.advance(float(t))[0]
+            except SolverFailure as failure:
+                return k, failure
+        return len(times), None
 
     @property
     def y(self) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The chemo-elastohydrodynamic (chemoEH) free swimmer, as an index-1 DAE F(t, y, y') = 0.
 
-Lab frame; head + flagellum + motors + resistive-force theory (MODEL.md, "chemoEH model"):
+Lab frame; head + flagellum + motors + resistive-force theory (docs/model.md, "chemoEH model"):
 
     moment:            μa ζ n̄ γ_t = γ_ss − μ (γ − C s) + μa ñ + N − λ γ_t
     normal kinematics: Sp⁴ θ_t = N_ss + 3 T_s θ_s + T θ_ss − 2 N θ_s²

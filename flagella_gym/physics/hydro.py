@@ -1,4 +1,4 @@
-"""Resistive-force theory (RFT) and prolate-spheroid head drag (MODEL.md, "chemoEH model").
+"""Resistive-force theory (RFT) and prolate-spheroid head drag (docs/model.md, "chemoEH model").
 
 Flagellum: ξt = ξn/2, non-dimensionalised so that the normal drag per length is Sp⁴ u_n.
 Head: a prolate spheroid with semi-axes ε (along the head axis) and εb, drag coefficients

@@ -4,7 +4,7 @@
     n±_t      = η (1 − n±) − (1 − η) n± exp[f* (1 ± ζ γ_t)]
     γ_t(0) + γ(0) = 0 (base, the paper's penalised form of γ(0) = 0),   γ_s(1) = C (tip)
 
-Discretisation (MODEL.md): m equally spaced nodes, h = 1/(m − 1), centred second differences,
+Discretisation (docs/model.md): m equally spaced nodes, h = 1/(m − 1), centred second differences,
 and a mirror node beyond the tip (γ_m = γ_{m−2} + 2hC) so the tip keeps its own moment
 balance.
 

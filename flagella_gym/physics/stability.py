@@ -1,4 +1,4 @@
-"""Linear stability of the quiescent state γ = 0, n± = n0 (MODEL.md, "Linear stability").
+"""Linear stability of the quiescent state γ = 0, n± = n0 (docs/model.md, "Linear stability").
 
 Time unit τ̄ = 1/(π0 + ε0 e^{f*}) is the motor time scale; τ/τ̄ = η + (1 − η) e^{f*} converts.
 All rates and frequencies returned here are **per τ̄** unless the name says ``per_tau``.

@@ -16,7 +16,7 @@ TOML layout (``flagella-gym sweep SPEC.toml``)::
     # sp = [1.0, 3.0]; curvature = [0.0]   (optional)
     [fixed]                 # optional: other parameters, one value each (f_star, lam, ...)
 
-Presets ``paper-mu10`` and ``paper-mu100`` are the paper's grid (MODEL.md), RD, 100 τ.
+Presets ``paper-mu10`` and ``paper-mu100`` are the paper's grid (docs/model.md), RD, 100 τ.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ if sys.version_info >= (3, 11):
 else:  # Python 3.10
     import tomli as tomllib
 
-from ..models import MODEL_NAMES
+from ..models import get_model
 from ..parameters import MotorParams, SwimmerParams, check_range
 
 __all__ = ["SweepSpec", "Run", "load_spec", "GRID_NAMES", "OUTPUTS"]
@@ -67,8 +67,7 @@ class Run:
 
     def parameters(self) -> MotorParams | SwimmerParams:
         """The validated parameter object of this run."""
-        cls = MotorParams if self.model == "rd" else SwimmerParams
-        return cls(**self.params)
+        return get_model(self.model).params_type(**self.params)
 
 
 @dataclass(frozen=True)
@@ -85,8 +84,7 @@ class SweepSpec:
     output: str = "mode"
 
     def __post_init__(self):
-        if self.model not in MODEL_NAMES:
-            raise ValueError(f"model must be one of {MODEL_NAMES}, got {self.model!r}")
+        model = get_model(self.model)       # ValueError naming the registered models
         check_range("t_end", self.t_end, low=0.0, low_open=True)
         check_range("rtol", self.rtol, low=0.0, high=1e-2, low_open=True)
         check_range("save_every", self.save_every, low=0.0, high=self.t_end, low_open=True)
@@ -105,7 +103,8 @@ class SweepSpec:
         for name in self.fixed:
             if name not in FIXED_NAMES + GRID_NAMES:
                 raise ValueError(f"fixed: unknown parameter {name!r}")
-        if self.model == "rd" and ({"sp"} & (set(self.grid) | set(self.fixed))):
+        if not issubclass(model.params_type, SwimmerParams) and (
+                {"sp"} & (set(self.grid) | set(self.fixed))):
             raise ValueError("sp applies to the swimmer models only (model 'decoupled' or "
                              "'chemoeh')")
         for run in self.runs():  # every grid point must be a valid parameter set

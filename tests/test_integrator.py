@@ -1,0 +1,62 @@
+"""The compiled BDF integrator as a whole: the same limit cycle as IDA, output times that do not
+change the trajectory, snapshots inside an IDA hand-over window."""
+
+import pickle
+
+import numpy as np
+
+import flagella_gym  # noqa: F401  (registers the envs)
+from flagella_gym.analysis import r_squared
+from flagella_gym.analysis.summary import mode_of
+from flagella_gym.parameters import preset
+from flagella_gym.simulation import Simulation, SolverOptions, simulate
+
+
+def test_bdf_and_ida_reach_the_same_bull_sperm_limit_cycle():
+    params = preset("bull-sperm")
+    runs = {name: simulate("rd", params, 60.0, options=SolverOptions(integrator=name))
+            for name in ("bdf", "ida")}
+    slack = 10 * SolverOptions().atol_motors    # IDA keeps n ≥ 0 to about its tolerance
+    for ds in runs.values():
+        assert ds.attrs["status"] == "completed"
+        for n in (ds["n_plus"], ds["n_minus"]):
+            assert -slack <= float(n.min()) and float(n.max()) <= 1.0
+    assert float(runs["bdf"]["n_plus"].min()) >= 0.0       # the BDF's outputs are clipped
+    assert r_squared(mode_of(runs["bdf"]).mode, mode_of(runs["ida"]).mode) > 0.999
+    assert runs["bdf"].attrs["solver_steps"] > 0
+
+
+def test_bdf_output_times_do_not_change_the_trajectory():
+    """Outputs are interpolated and IDA windows start from accepted steps only: a run advanced
+    in odd chunks equals the one-piece run bit for bit (15 τ include an IDA hand-over)."""
+    params = preset("bull-sperm")
+    whole = Simulation("rd", params)
+    whole.advance(15.0)
+    pieces = Simulation("rd", params)
+    for t in np.arange(0.37, 15.0, 0.37):
+        pieces.advance(float(t))
+    pieces.advance(15.0)
+    assert whole.statistics()["ida_fallbacks"] >= 1
+    np.testing.assert_array_equal(whole.state[0], pieces.state[0])
+
+
+def test_snapshot_inside_an_ida_window_changes_nothing():
+    """A snapshot taken while IDA integrates a hand-over window (the second: the original
+    reuses its IDA object, the copy starts a new one): the original continues as an untouched
+    twin, and the restored copy (which re-runs the window from its start) exactly as both."""
+    params = preset("bull-sperm")
+    twin, sim = Simulation("rd", params), Simulation("rd", params)
+    t = 0.0
+    while not (sim.solver.in_ida_window and sim.statistics()["ida_fallbacks"] == 2):
+        t += 2e-4
+        sim.advance(t)
+        twin.advance(t)
+        assert t < 15.0, "no second IDA window in 15 τ"
+    copy = Simulation.restore(pickle.loads(pickle.dumps(sim.snapshot())))
+    assert copy.solver.in_ida_window
+    for run in (twin, sim, copy):
+        run.advance(t + 3.0)              # through the window's end and a later window
+    assert twin.statistics()["ida_fallbacks"] >= 3
+    np.testing.assert_array_equal(sim.state[0], twin.state[0])
+    np.testing.assert_array_equal(copy.state[0], twin.state[0])
+    assert copy.statistics()["steps"] == twin.statistics()["steps"]
