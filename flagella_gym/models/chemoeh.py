@@ -14,18 +14,12 @@ from .dae import BandedDAE
 __all__ = ["ChemoEHModel"]
 
 
-class ChemoEHModel(BandedDAE):
+class ChemoEHModel(BandedDAE, physics=chemoeh):
     """Head (x0, y0) and 7 unknowns per node, stored tip first; band (12, 9)."""
 
     name = "chemoeh"
     summary = "chemoEH free swimmer (full elastohydrodynamics)"
     params_type = SwimmerParams
-    residual = staticmethod(chemoeh.residual)
-    lband, uband = chemoeh.LOWER_BANDWIDTH, chemoeh.UPPER_BANDWIDTH
-
-    pack_params = staticmethod(chemoeh.pack_params)
-    algebraic_mask = staticmethod(chemoeh.algebraic_mask)
-    motor_mask = staticmethod(chemoeh.motor_mask)
     shape_mask = staticmethod(chemoeh.shape_mask)
     start = staticmethod(chemoeh.paper_start)
 

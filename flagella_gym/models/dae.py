@@ -18,11 +18,24 @@ GENERIC = dict(mu=1.0, mu_a=1.0, eta=0.5, zeta=0.5, f_star=1.0, lam=1.0, curvatu
 
 
 class BandedDAE:
-    """Base of the package's models (see :class:`~.protocol.Model`): subclasses set the
-    residual, band and masks; this adds :meth:`atol`, :meth:`structure_params` and
-    :meth:`consistent` (Newton on the compiled residual)."""
+    """Base of the package's models (see :class:`~.protocol.Model`).
+
+    A subclass names the physics module that holds its DAE, ``class M(BandedDAE,
+    physics=module)``, which gives it the module's ``residual``, ``LOWER_BANDWIDTH`` /
+    ``UPPER_BANDWIDTH``, ``pack_params``, ``algebraic_mask`` and ``motor_mask``; this base adds
+    :meth:`atol`, :meth:`structure_params` and :meth:`consistent` (Newton on the compiled
+    residual).
+    """
 
     params_type: type = MotorParams
+
+    def __init_subclass__(cls, physics=None, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if physics is not None:
+            cls.residual = staticmethod(physics.residual)
+            cls.lband, cls.uband = physics.LOWER_BANDWIDTH, physics.UPPER_BANDWIDTH
+            for name in ("pack_params", "algebraic_mask", "motor_mask"):
+                setattr(cls, name, staticmethod(getattr(physics, name)))
 
     def structure_params(self, points: int) -> np.ndarray:
         """The residual's parameter vector at :data:`GENERIC` (the sparsity probe's)."""

@@ -22,18 +22,12 @@ def rd_fields(states: np.ndarray, params: MotorParams, s: np.ndarray) -> dict[st
     return f
 
 
-class RDModel(BandedDAE):
+class RDModel(BandedDAE, physics=rd):
     """γ, n⁺, n⁻ per node, interleaved; band (5, 3)."""
 
     name = "rd"
     summary = "RD beat model (head frame)"
     params_type = MotorParams
-    residual = staticmethod(rd.residual)
-    lband, uband = rd.LOWER_BANDWIDTH, rd.UPPER_BANDWIDTH
-
-    pack_params = staticmethod(rd.pack_params)
-    algebraic_mask = staticmethod(rd.algebraic_mask)
-    motor_mask = staticmethod(rd.motor_mask)
     fields = staticmethod(rd_fields)
 
     @staticmethod
