@@ -442,9 +442,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as exc:  # bad input: say which parameter and why, no traceback
-        print(f"flagella-gym: error: {exc}", file=sys.stderr)
-        return 2
+    except ValueError as exc:  # bad input: say which parameter or file and why, no traceback
+        message = " ".join(line.strip() for line in str(exc).splitlines())
+    except OSError as exc:     # a file that cannot be read or written
+        message = f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": ")
+    print(f"flagella-gym: error: {message}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

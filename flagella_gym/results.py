@@ -69,6 +69,13 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
 
 
 def load(path: str | os.PathLike) -> xr.Dataset:
-    """Read a result written by :func:`save` fully into memory."""
-    with xr.open_dataset(path) as ds:
-        return ds.load()
+    """Read a result written by :func:`save` fully into memory (ValueError naming the file if
+    it is missing or not a netCDF result)."""
+    if not os.path.isfile(path):
+        raise ValueError(f"RESULT: no such file {str(path)!r}")
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0].split(". ")[0]
+        raise ValueError(f"RESULT {str(path)!r}: not a netCDF result file ({first})") from None

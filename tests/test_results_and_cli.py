@@ -85,3 +85,28 @@ def test_swimmer_simulate_command_contract(tmp_path, model):
 def test_swimmer_bad_input_names_parameter():
     proc = _cli("simulate", "chemoeh", "--sp", "-1", "--t-end", "1")
     assert proc.returncode == 2 and "sp must be a finite number in (0, inf)" in proc.stderr
+
+
+def test_bad_input_files_give_one_line_naming_the_file(tmp_path, capsys):
+    """Missing file, junk file, broken TOML, a file where a store goes, a missing store: exit
+    status 2 and one line on stderr that names the file, no traceback."""
+    from flagella_gym.cli import main
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"\x00junk, not an archive")
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, psi=np.array([object()], dtype=object))
+    broken = tmp_path / "broken.toml"
+    broken.write_text("model = [\n")
+    cases = [(["plot", str(tmp_path / "missing.nc"), "--out", str(tmp_path / "x.png")],
+              "missing.nc"),
+             (["plot", str(junk), "--out", str(tmp_path / "x.png")], "junk.npz"),
+             (["fit", str(junk), "--model", "linear-sliding", "--json"], "junk.npz"),
+             (["fit", str(pickled), "--model", "linear-sliding", "--json"], "pickled.npz"),
+             (["sweep", str(broken), "--out", str(tmp_path / "st")], "broken.toml"),
+             (["sweep", "paper-mu10", "--out", str(junk)], "junk.npz"),
+             (["fit", str(pickled), "--sweep", str(tmp_path / "no-store")], "no-store")]
+    for argv, name in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("flagella-gym: error:"), (argv, err)
+        assert name in err[0] and "Traceback" not in err[0], (argv, err)

@@ -22,6 +22,7 @@ relative already.
 from __future__ import annotations
 
 import os
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,9 +177,25 @@ def load_mode(path: str, cell: int = 0, fps: float = 90.0, m: int = 101) -> Mode
     """The first Fourier mode of a data file: computed from a waveform's angle relative to its
     base, ψ(s, t) − ψ(0, t) (the paper's γ_exp), or read from a first-mode file (taken as
     relative to the base already: NPZ with ``mode``, ``mode_real``/``amplitude``, CSV with
-    ``s,amplitude,phase``)."""
+    ``s,amplitude,phase``).  A file that cannot be read as any of these raises ValueError
+    naming it and what is wrong."""
     if not os.path.isfile(path):
         raise ValueError(f"DATA: no such file {path!r}")
+    try:
+        return _load_mode(path, cell, fps, m)
+    except ValueError as exc:
+        if path in str(exc):
+            raise
+        if "allow_pickle" in str(exc):   # numpy's advice to unpickle: never for data files
+            raise ValueError(f"DATA {path!r}: not an NPZ of arrays (it holds pickled "
+                             "objects, which are not read)") from None
+        raise ValueError(f"DATA {path!r}: {exc}") from None
+    except (OSError, KeyError, IndexError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"DATA {path!r}: not a readable waveform or first-mode file "
+                         f"({type(exc).__name__}: {exc})") from None
+
+
+def _load_mode(path: str, cell: int, fps: float, m: int) -> ModeData:
     ext = os.path.splitext(path)[1].lower()
     if ext == ".npz":
         with np.load(path) as data:

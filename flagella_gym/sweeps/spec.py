@@ -143,6 +143,10 @@ def load_spec(source: str) -> SweepSpec:
     except FileNotFoundError:
         raise ValueError(f"SPEC must be a TOML file or one of {sorted(PAPER_PRESETS)}, "
                          f"got {source!r}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"SPEC {source!r} is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ValueError(f"SPEC {source!r}: {exc.strerror}") from None
     unknown = set(data) - {"model", "t_end", "grid", "fixed", "points", "rtol", "save_every",
                            "output"}
     if unknown:

@@ -61,6 +61,8 @@ class SweepStore:
 
     def __init__(self, path: str):
         self.path = os.path.abspath(path)
+        if os.path.exists(self.path) and not os.path.isdir(self.path):
+            raise ValueError(f"store {path!r} is a file, not a sweep store folder")
         for sub in ("records", "modes", "arrays"):
             os.makedirs(os.path.join(self.path, sub), exist_ok=True)
 
