@@ -63,8 +63,7 @@ def snapshot_restarts():
 def resume_skips_window():
     from flagella_gym.numerics import bdf
     def resume(self, history):
-        for name, value in history.arrays.items():
-            self.arrays[name][...] = value
+        self.state.assign(history.state)
         import copy
         self.stats = copy.deepcopy(history.stats)
         self.pending_status = history.pending_status
@@ -118,12 +117,13 @@ def rotational_head_drag_doubled():
 
 
 def euler_pose():
+    from flagella_gym.models import bodies
     from flagella_gym.physics import decoupled
-    from flagella_gym import simulation
     orig = decoupled.pose_step
+
     def pose_step(pose, before, after, dt):
         return orig(pose, before, before, dt)
-    simulation.pose_step = pose_step
+    bodies.pose_step = pose_step
 
 
 def no_cache():
@@ -207,13 +207,15 @@ MUTANTS = {
 
 
 def _run(name: str, test: str) -> bool:
-    """True if ``test`` fails with mutation ``name`` applied (pytest exit status 1)."""
+    """True if ``test`` fails an assertion with mutation ``name`` applied (not merely errors:
+    a mutation that breaks the test's machinery proves nothing)."""
     code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import mutants; "
             f"mutants.{name}(); import pytest; "
             f"sys.exit(pytest.main(['-q', '-x', '-p', 'no:cacheprovider', {test!r}]))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=Path(__file__).parents[1])
-    return proc.returncode == 1
+    failed_an_assertion = "AssertionError" in proc.stdout or "\nE       assert" in proc.stdout
+    return proc.returncode == 1 and failed_an_assertion
 
 
 if __name__ == "__main__":

@@ -28,21 +28,15 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
-from ..models import get_model, model_names
 from ..numerics.solver import SolverFailure
 from ..parameters import SwimmerParams, check_range, preset
-from ..simulation import Simulation, SolverOptions
-from .limit_cycle import limit_cycle, place
+from ..simulation import SolverOptions
+from .rungs import START_PHASES, Swimmer, get_rung
 
 __all__ = ["SwimmerEnv", "ACTION_NAMES"]
 
 ACTION_NAMES = ("activity", "viscosity", "asymmetry")
 OBS_BOUND = 5.0
-
-
-def swimmer_models() -> tuple[str, ...]:
-    """The registered models that swim (their parameters are SwimmerParams)."""
-    return tuple(n for n in model_names() if issubclass(get_model(n).params_type, SwimmerParams))
 
 
 def default_params() -> SwimmerParams:
@@ -54,7 +48,8 @@ class SwimmerEnv(gym.Env):
     """Base class; see the module docstring for actions and observations.
 
     Args:
-        model: "chemoeh" (full elastohydrodynamics) or "decoupled" (RD beat + rigid body).
+        model: the rung: "chemoeh" (full elastohydrodynamics) or "decoupled" (RD beat +
+            rigid body), see :mod:`.rungs`.
         actions: names from ``ACTION_NAMES``.
         control_interval: simulated time per step, τ, in (0, 50].
         sensors: number K of γ sensors along the flagellum, ≥ 1.
@@ -76,9 +71,7 @@ class SwimmerEnv(gym.Env):
                  params: SwimmerParams | None = None, activity_span: float = 1.5,
                  viscosity_span: float = 2.0, max_curvature: float = 0.5, points: int = 51,
                  integrator: str = "bdf", render_mode: str | None = None):
-        swimmers = swimmer_models()
-        if model not in swimmers:
-            raise ValueError(f"model must be one of {swimmers}, got {model!r}")
+        self._rung = get_rung(model)          # ValueError naming the valid models
         actions = tuple(actions)
         if not actions or any(a not in ACTION_NAMES for a in actions) or len(set(actions)) < len(actions):
             raise ValueError(f"actions must be distinct names from {ACTION_NAMES}, got {actions!r}")
@@ -110,7 +103,7 @@ class SwimmerEnv(gym.Env):
         s = np.linspace(0.0, 1.0, points)
         self._sensor_index = np.rint(np.linspace(0, points - 1, sensors + 1)[1:]).astype(int)
         self._s = s
-        self._sim: Simulation | None = None
+        self._sim: Swimmer | None = None
         self._action = np.zeros(len(actions))
         self._last_obs = np.zeros(size, np.float32)
         self._path: list[np.ndarray] = []
@@ -162,9 +155,10 @@ class SwimmerEnv(gym.Env):
         return {"s": self._s, **{k: f[k] for k in ("x", "y", "gamma", "n_plus", "n_minus")}}
 
     @property
-    def simulation(self) -> Simulation | None:
-        """The live simulation of the current episode (None before the first reset); for
-        inspection -- e.g. ``simulation.snapshot()``, which leaves the episode unchanged."""
+    def simulation(self) -> Swimmer | None:
+        """The live swimmer of the current episode (a Simulation on the mechanistic rungs;
+        None before the first reset); for inspection -- e.g. ``simulation.snapshot()``, which
+        leaves the episode unchanged."""
         return self._sim
 
     def head_path(self) -> list[np.ndarray]:
@@ -185,11 +179,10 @@ class SwimmerEnv(gym.Env):
     # -- Gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        cycle = limit_cycle(self.model, self.base_params, self.options)
-        phase = int(self.np_random.integers(len(cycle.snapshots)))
+        # the same draws on every rung: one seed, one start, whatever the fidelity
+        phase = int(self.np_random.integers(START_PHASES))
         heading = float(self.np_random.uniform(-math.pi, math.pi))
-        snap = place(cycle.snapshots[phase], 0.0, 0.0, heading)
-        self._sim = Simulation.restore(snap)
+        self._sim = self._rung.start(self.base_params, self.options, phase, heading)
         self._advanced = None
         self._t0 = self._sim.t
         self._action = np.zeros(len(self.action_names))
@@ -287,7 +280,7 @@ class SwimmerEnv(gym.Env):
         sim = state["_sim"]
         self.__dict__.update(state)
         if sim is not None:
-            self._sim = Simulation.restore(sim)
+            self._sim = self._rung.restore(sim)
 
     # -- rendering ---------------------------------------------------------------------
     def render(self):

@@ -1,0 +1,119 @@
+"""The fidelity ladder behind the envs: what an env needs of the swimmer it steps, and how each
+rung starts one.
+
+A **rung** (:class:`Rung`) starts a swimmer on its beat's limit cycle at one of ``phases``
+starting phases and a heading, and restores one from a snapshot; the **swimmer** it returns
+(:class:`Swimmer`) is advanced, re-parametrised and observed by the env.  The mechanistic rungs
+("chemoeh", "decoupled": any registered model that swims) run a
+:class:`~flagella_gym.simulation.Simulation` from cached limit-cycle states
+(:class:`MechanisticRung`); a new rung is one module with a class implementing :class:`Rung`,
+registered with :func:`register_rung`.  Every rung draws its start from the same numbers
+(phase index, heading), so one seed starts the same episode on each.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..models import get_model, model_names
+from ..parameters import SwimmerParams
+from ..simulation import Simulation, SolverOptions
+from .limit_cycle import limit_cycle, place
+
+__all__ = ["Swimmer", "Rung", "MechanisticRung", "register_rung", "get_rung", "rung_names",
+           "START_PHASES"]
+
+#: Starting phases per beat period: a reset draws one of them (snapshot k at k/16 of a period
+#: after the limit cycle's reference state).
+START_PHASES = 16
+
+
+@runtime_checkable
+class Swimmer(Protocol):
+    """What an env needs of the swimmer it steps (a Simulation is one)."""
+
+    params: SwimmerParams
+
+    @property
+    def t(self) -> float:
+        """Current time, τ."""
+
+    @property
+    def pose(self) -> np.ndarray:
+        """Lab pose (x0, y0, θ0) of the base and head angle, (3,)."""
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """The current state along the flagellum: at least ``gamma``, ``n_plus``, ``n_minus``
+        and the lab centreline ``x``, ``y``, each (m,)."""
+
+    def set_params(self, params: SwimmerParams) -> None:
+        """Continue with new physical parameters (an action changed)."""
+
+    def try_advance(self, t: float) -> str:
+        """Advance to time t; '' or the reason it could not."""
+
+    def statistics(self) -> dict:
+        """Counters of the integration so far (reproducible ones: no wall times needed)."""
+
+    def snapshot(self) -> Any:
+        """A picklable copy of the state, taken without disturbing the swimmer."""
+
+
+@runtime_checkable
+class Rung(Protocol):
+    """One fidelity of the swimmer (see the module docstring)."""
+
+    name: str
+
+    def start(self, params: SwimmerParams, options: SolverOptions, phase: int,
+              heading: float) -> Swimmer:
+        """A swimmer at ``params`` on its limit cycle at starting phase ``phase`` (of
+        :data:`START_PHASES`), base at the origin, head angle ``heading``."""
+
+    def restore(self, snapshot: Any) -> Swimmer:
+        """The swimmer a :meth:`Swimmer.snapshot` was taken of, continuing identically."""
+
+
+class MechanisticRung:
+    """A registered swimming model (chemoEH, decoupled, ...) integrated as a Simulation from
+    cached limit-cycle states (:mod:`.limit_cycle`)."""
+
+    def __init__(self, name: str):
+        self.name = name
+
+    def start(self, params: SwimmerParams, options: SolverOptions, phase: int,
+              heading: float) -> Simulation:
+        cycle = limit_cycle(self.name, params, options, phases=START_PHASES)
+        return Simulation.restore(place(cycle.snapshots[phase], 0.0, 0.0, heading))
+
+    def restore(self, snapshot) -> Simulation:
+        return Simulation.restore(snapshot)
+
+
+_RUNGS: dict[str, Rung] = {}
+
+
+def register_rung(rung: Rung) -> Rung:
+    """Make ``rung`` available to the envs as ``model=rung.name``; returns it."""
+    if not isinstance(rung, Rung):
+        raise TypeError(f"{rung!r} does not implement flagella_gym.envs.rungs.Rung")
+    _RUNGS[rung.name] = rung
+    return rung
+
+
+def rung_names() -> tuple[str, ...]:
+    """The envs' models: every swimming registered model, then the other rungs."""
+    swimmers = tuple(n for n in model_names()
+                     if issubclass(get_model(n).params_type, SwimmerParams))
+    return swimmers + tuple(n for n in _RUNGS if n not in swimmers)
+
+
+def get_rung(name: str) -> Rung:
+    """The rung ``name`` (ValueError naming the valid ones)."""
+    if name in _RUNGS:
+        return _RUNGS[name]
+    if name in rung_names():
+        return MechanisticRung(name)
+    raise ValueError(f"model must be one of {rung_names()}, got {name!r}")
