@@ -176,9 +176,16 @@ def refinement_stands_still():
     fitting.refine = refine
 
 
-def csv_header_read_as_data():
+def csv_time_axis_off():
     from flagella_gym.analysis import waveforms
-    waveforms._header_rows = lambda path: 0
+    orig = waveforms.load_waveform
+
+    def load_waveform(path, *args, **kwargs):    # as if the CSV's times were read wrongly
+        wave = orig(path, *args, **kwargs)
+        if path.endswith(".csv"):
+            return waveforms.Waveform(wave.psi, wave.s, 2.0 * wave.dt)
+        return wave
+    waveforms.load_waveform = load_waveform
 
 #: mutation -> the test that must fail under it
 MUTANTS = {
@@ -202,7 +209,7 @@ MUTANTS = {
     "energy_per_step": "tests/test_env_tasks.py::test_energy_cost_charges_activity_per_interval",
     "gaussian_width_distance": "tests/test_env_tasks.py::test_gaussian_field_concentration_at_the_head",
     "refinement_stands_still": "tests/test_sweeps.py::test_fit_finds_the_grid_neighbours_of_an_off_grid_beat_and_refinement_moves_toward_it",
-    "csv_header_read_as_data": "tests/test_sweeps.py::test_csv_and_mat_waveforms_fit_like_the_npz",
+    "csv_time_axis_off": "tests/test_sweeps.py::test_csv_and_mat_waveforms_fit_like_the_npz",
 }
 
 
