@@ -68,12 +68,12 @@ def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
 
 def advance_all(sims: Sequence, t_out: Sequence[float]) -> list[str]:
     """Advance ``sims[i]`` to ``t_out[i]``; returns a failure reason per simulation ('' if it
-    got there).  Simulations not on the BDF integrator, or inside an IDA hand-over window,
-    are advanced one by one."""
+    got there).  Simulations not on the BDF integrator, inside an IDA hand-over window, or any
+    other swimmer with a ``try_advance`` (an env's phase rung) are advanced one by one."""
     reasons = [""] * len(sims)
     groups: dict[tuple, list[int]] = defaultdict(list)
     for i, sim in enumerate(sims):
-        solver = sim.solver
+        solver = getattr(sim, "solver", None)   # swimmers without one advance on their own
         if isinstance(solver, BDFSolver) and not solver.in_ida_window:
             groups[bdf_stack.stack_key(solver)].append(i)
         else:

@@ -95,6 +95,7 @@ class SwimmerEnv(gym.Env):
         self.activity_span, self.viscosity_span = activity_span, viscosity_span
         self.max_curvature = max_curvature
         self.options = SolverOptions(points=points, integrator=integrator)
+        self._rung.prepare(self.base_params, self.options, self._spans())
         self.render_mode = render_mode
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(actions),), np.float32)
         size = sensors * (3 if observe_motors else 1) + (len(actions) if observe_params else 0)
@@ -129,6 +130,10 @@ class SwimmerEnv(gym.Env):
         return False
 
     # -- physics helpers ---------------------------------------------------------------
+    def _spans(self) -> tuple[float, float, float]:
+        """(activity_span, viscosity_span, max_curvature): the reach of the actions."""
+        return self.activity_span, self.viscosity_span, self.max_curvature
+
     def physical_params(self, action: np.ndarray) -> SwimmerParams:
         """Swimmer parameters for a (clipped) action vector."""
         changes: dict[str, float] = {}
@@ -182,7 +187,8 @@ class SwimmerEnv(gym.Env):
         # the same draws on every rung: one seed, one start, whatever the fidelity
         phase = int(self.np_random.integers(START_PHASES))
         heading = float(self.np_random.uniform(-math.pi, math.pi))
-        self._sim = self._rung.start(self.base_params, self.options, phase, heading)
+        self._sim = self._rung.start(self.base_params, self.options, self._spans(), phase,
+                                     heading)
         self._advanced = None
         self._t0 = self._sim.t
         self._action = np.zeros(len(self.action_names))

@@ -67,8 +67,14 @@ class Rung(Protocol):
 
     name: str
 
-    def start(self, params: SwimmerParams, options: SolverOptions, phase: int,
-              heading: float) -> Swimmer:
+    def prepare(self, params: SwimmerParams, options: SolverOptions,
+                spans: tuple[float, float, float]) -> None:
+        """Check, when an env is made, that this rung can serve its base ``params``,
+        ``options`` and action ``spans`` (activity_span, viscosity_span, max_curvature);
+        ValueError saying what is missing (and what to run) if not."""
+
+    def start(self, params: SwimmerParams, options: SolverOptions,
+              spans: tuple[float, float, float], phase: int, heading: float) -> Swimmer:
         """A swimmer at ``params`` on its limit cycle at starting phase ``phase`` (of
         :data:`START_PHASES`), base at the origin, head angle ``heading``."""
 
@@ -83,8 +89,12 @@ class MechanisticRung:
     def __init__(self, name: str):
         self.name = name
 
-    def start(self, params: SwimmerParams, options: SolverOptions, phase: int,
-              heading: float) -> Simulation:
+    def prepare(self, params: SwimmerParams, options: SolverOptions,
+                spans: tuple[float, float, float]) -> None:
+        """Any parameters and spans: the limit cycle is computed (and cached) on demand."""
+
+    def start(self, params: SwimmerParams, options: SolverOptions,
+              spans: tuple[float, float, float], phase: int, heading: float) -> Simulation:
         cycle = limit_cycle(self.name, params, options, phases=START_PHASES)
         return Simulation.restore(place(cycle.snapshots[phase], 0.0, 0.0, heading))
 

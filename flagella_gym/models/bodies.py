@@ -18,7 +18,20 @@ from ..parameters import SwimmerParams
 from ..physics.decoupled import body_vector, body_velocity, pose_step
 from .protocol import BodyRow, Integrator
 
-__all__ = ["FixedFrame", "PoseInState", "RigidBody"]
+__all__ = ["FixedFrame", "PoseInState", "RigidBody", "rigid_to_lab"]
+
+
+def rigid_to_lab(fields: dict[str, np.ndarray], poses: np.ndarray) -> dict[str, np.ndarray]:
+    """Head-frame fields (``gamma``, centreline ``x``, ``y``: (n_t, m)) of a rigid body at lab
+    poses (n_t, 3) in the lab frame, with ``theta`` and ``x0``, ``y0``, ``theta0`` (n_t,)."""
+    theta0 = poses[:, 2]
+    fields["theta"] = fields["gamma"] + theta0[:, None]
+    x, y = fields.pop("x"), fields.pop("y")  # head frame -> lab frame
+    c, sn = np.cos(theta0)[:, None], np.sin(theta0)[:, None]
+    fields["x"] = poses[:, 0:1] + c * x - sn * y
+    fields["y"] = poses[:, 1:2] + sn * x + c * y
+    fields["x0"], fields["y0"], fields["theta0"] = poses[:, 0], poses[:, 1], theta0
+    return fields
 
 
 class FixedFrame:
@@ -133,14 +146,7 @@ class RigidBody:
         self.cache = None     # the velocity of the current shape changes with Sp
 
     def to_lab(self, fields: dict[str, np.ndarray], poses: np.ndarray) -> dict[str, np.ndarray]:
-        theta0 = poses[:, 2]
-        fields["theta"] = fields["gamma"] + theta0[:, None]
-        x, y = fields.pop("x"), fields.pop("y")  # head frame -> lab frame
-        c, sn = np.cos(theta0)[:, None], np.sin(theta0)[:, None]
-        fields["x"] = poses[:, 0:1] + c * x - sn * y
-        fields["y"] = poses[:, 1:2] + sn * x + c * y
-        fields["x0"], fields["y0"], fields["theta0"] = poses[:, 0], poses[:, 1], theta0
-        return fields
+        return rigid_to_lab(fields, poses)
 
     def place(self, state, rate, pose, to):
         """The head-frame beat is unchanged; only the pose moves."""
