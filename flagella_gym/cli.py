@@ -1,5 +1,5 @@
 """Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
-evaluate | bench``.
+evaluate | bench | phase-tables``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -332,6 +332,74 @@ def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> N
     p.add_argument("--plot", help="write data vs fit modes (and parameters) to this PNG")
 
 
+# -- phase rung (issue 16): table building and its benchmarks -----------------------------
+def _cmd_phase_tables(args: argparse.Namespace) -> int:
+    from .phase.tables import DEFAULT_TABLE, TableSpec, build_tables
+    spec = TableSpec(model=args.model, points=args.points, activity_span=args.activity_span,
+                     viscosity_span=args.viscosity_span, max_curvature=args.max_curvature,
+                     n_activity=args.n_activity, n_asymmetry=args.n_asymmetry,
+                     n_viscosity=args.n_viscosity, phases=args.phases)
+    out = str(DEFAULT_TABLE) if args.ship else args.out
+    _emit(build_tables(spec, args.store, out, scheduler=args.scheduler, workers=args.workers,
+                       progress=not args.no_progress,
+                       log=(lambda *_: None) if args.json else print))
+    return 0
+
+
+def _cmd_bench_fidelity(args: argparse.Namespace) -> int:
+    from .bench.fidelity import run_fidelity_bench
+    _emit(run_fidelity_bench(sequences=args.sequences, hold=args.hold, duration=args.duration,
+                             chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
+                             log=(lambda *_: None) if args.json else print))
+    return 0
+
+
+def _cmd_bench_phase(args: argparse.Namespace) -> int:
+    from .bench.fidelity import run_phase_speed_bench
+    _emit(run_phase_speed_bench(swimmers=args.swimmers, dt=args.dt, table=args.table,
+                                log=(lambda *_: None) if args.json else print))
+    return 0
+
+
+def _add_phase_parsers(sub, bench_kinds) -> None:
+    """``phase-tables`` and ``bench fidelity`` / ``bench phase`` (kept apart from the rest)."""
+    from .phase.tables import TableSpec
+    d = TableSpec.__dataclass_fields__
+    pt = sub.add_parser("phase-tables", help="build the phase model's limit-cycle tables "
+                        "(Dask, resumable per grid point)")
+    pt.add_argument("--store", required=True, help="sweep store folder (resumes if present)")
+    pt.add_argument("--out", help="table file (.npz; default: the cache folder)")
+    pt.add_argument("--ship", action="store_true", help="write the package's shipped table")
+    pt.add_argument("--model", choices=("decoupled", "chemoeh"), default=d["model"].default)
+    for name in ("points", "n_activity", "n_asymmetry", "n_viscosity", "phases"):
+        pt.add_argument("--" + name.replace("_", "-"), type=int, default=d[name].default)
+    for name in ("activity_span", "viscosity_span", "max_curvature"):
+        pt.add_argument("--" + name.replace("_", "-"), type=float, default=d[name].default)
+    pt.add_argument("--workers", type=int, default=1, help="worker processes")
+    pt.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    pt.add_argument("--no-progress", action="store_true")
+    pt.add_argument("--json", action="store_true", help="print only the JSON summary")
+    pt.set_defaults(func=_cmd_phase_tables)
+
+    bf = bench_kinds.add_parser("fidelity", help="phase model vs the decoupled (and chemoEH) "
+                                "model: constant controls off the grid, random sequences")
+    bf.add_argument("--json", action="store_true", help="print only the JSON report")
+    bf.add_argument("--sequences", type=int, default=20, help="random control sequences")
+    bf.add_argument("--hold", type=float, default=2.0, help="τ each control is held")
+    bf.add_argument("--duration", type=float, default=100.0, help="τ per sequence")
+    bf.add_argument("--chemoeh", type=int, default=3, help="sequences also run on chemoEH")
+    bf.add_argument("--seed", type=int, default=1000, help="first held-out sequence seed")
+    bf.add_argument("--table", help="table file (default: the shipped table)")
+    bf.set_defaults(func=_cmd_bench_fidelity)
+    bp = bench_kinds.add_parser("phase", help="phase model steps/s at N = 1 and N swimmers vs "
+                                "the decoupled model")
+    bp.add_argument("--json", action="store_true", help="print only the JSON report")
+    bp.add_argument("--swimmers", type=int, default=1024)
+    bp.add_argument("--dt", type=float, default=0.5, help="τ per step (control interval)")
+    bp.add_argument("--table", help="table file (default: the shipped table)")
+    bp.set_defaults(func=_cmd_bench_phase)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .models import get_model, model_names
     parser = argparse.ArgumentParser(prog="flagella-gym", description=__doc__)
@@ -434,6 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
     demo.add_argument("--seed", type=int, default=10_000)
     demo.set_defaults(func=_cmd_demo)
+    _add_phase_parsers(sub, bench_kinds)
     return parser
 
 

@@ -1,0 +1,179 @@
+"""``flagella-gym bench fidelity`` and ``bench phase``: the phase model against the model it
+stands for, and its speed.
+
+Fidelity (worst case over the cases run, never the mean):
+
+1. constant controls at grid-cell centres (off the table grid): mean speed (relative error),
+   mean turning rate (absolute error, rad/τ; relative where |rate| ≥ 0.01 rad/τ) and γ at 8
+   sensors (R² after phase alignment) against the decoupled limit cycle;
+2. ``sequences`` random piecewise-constant controls (uniform in [-1, 1] on the table's axes),
+   held ``hold`` τ for ``duration`` τ, seeds ``seed`` … (held out: the model's constants were
+   not fitted on them), same start (base-cycle snapshot k ↔ φ = k/16, same pose) on both:
+   end-position error relative to the start over the path length, and heading error;
+3. the same for the first ``chemoeh_sequences`` seeds against chemoEH, beside the
+   decoupled-vs-chemoEH gap;
+4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid).
+
+Speed: raw model steps per second (``dt`` τ each) at N = 1 and N = ``swimmers``, with the
+decoupled :class:`~flagella_gym.simulation.Simulation` measured in the same run as the baseline.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numba
+import numpy as np
+
+from ..phase import fidelity as F
+from ..phase.swimmer import PhaseSwimmers
+from ..phase.tables import PhaseTables, default_tables, load_tables
+
+__all__ = ["run_fidelity_bench", "run_phase_speed_bench"]
+
+
+def _tables(table: str | None) -> PhaseTables:
+    return load_tables(table) if table else default_tables()
+
+
+def _offgrid_controls(tables: PhaseTables) -> list[np.ndarray]:
+    """Cell centres at the corners and the middle of the grid (v = 0)."""
+    s = tables.spec
+    da = 2.0 / (s.n_activity - 1) if s.n_activity > 1 else 0.0
+    dc = 2.0 / (s.n_asymmetry - 1) if s.n_asymmetry > 1 else 0.0
+    a_lo, a_hi, c_lo, c_hi = -1 + da / 2, 1 - da / 2, -1 + dc / 2, 1 - dc / 2
+    points = [(a_lo, c_lo), (a_hi, c_hi), (a_lo, c_hi), (a_hi, c_lo), (da / 2, dc / 2),
+              (-da / 2, 0.0), (da / 2, 0.5 + dc / 2)]
+    return [np.array([a, c, 0.0]) for a, c in points]
+
+
+def _start(seed: int) -> tuple[int, float]:
+    """Snapshot index and head angle of a sequence (drawn as the env's reset would)."""
+    rng = np.random.default_rng([seed, 16])
+    return int(rng.integers(16)), float(rng.uniform(-np.pi, np.pi))
+
+
+def _sequences(tables, seeds, hold, duration, model, log, reference=None) -> list[dict]:
+    axes = tuple(n > 1 for n in tables.velocity.shape[:3])
+    steps = round(duration / hold)
+    out = []
+    for i, sd in enumerate(seeds):
+        ctrl = F.random_controls(sd, steps, axes)
+        snap, heading = _start(sd)
+        r = F.sequence_case(tables, ctrl, hold=hold, snapshot=snap, heading=heading,
+                            model=model, reference=None if reference is None else reference[i])
+        out.append(r)
+        log(f"  {model} seed {sd}: path {r['path_length']:.2f} L, end error "
+            f"{r['path_rel_err']:.3f} of the path, heading error {r['heading_err']:.3f} rad")
+    return out
+
+
+def _gap(a: dict, b: dict) -> tuple[float, float]:
+    """Path-relative end error and heading error of path a against reference path b."""
+    path = float(np.sum(np.hypot(*np.diff(b["heads"], axis=0).T)))
+    return (float(np.hypot(*(a["heads"][-1] - b["heads"][-1]))) / path,
+            abs(float(a["poses"][-1, 2] - b["poses"][-1, 2])))
+
+
+def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float = 100.0,
+                       chemoeh_sequences: int = 3, seed: int = 1000, table: str | None = None,
+                       long_sequences: int = 5, long_hold: float = 10.0,
+                       log: Callable[[str], None] = print) -> dict:
+    """The fidelity report (module docstring); top-level keys are the worst cases against the
+    decoupled model: speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err."""
+    tables = _tables(table)
+    log(f"phase table {tables.key}: grid {tables.velocity.shape[:3]}, "
+        f"{tables.spec.phases} phases")
+    const = []
+    for u in _offgrid_controls(tables):
+        r = F.constant_case(tables, u)
+        const.append(r)
+        log(f"  constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
+            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
+            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    turning = [r["turn_rate_rel_err"] for r in const if abs(r["turn_rate"]) >= 0.01]
+    seeds = list(range(seed, seed + sequences))
+    seq = _sequences(tables, seeds, hold, duration, "decoupled", log)
+    report = {
+        "table_key": tables.key,
+        "speed_rel_err": max(r["speed_rel_err"] for r in const),
+        "turn_rate_err": max(r["turn_rate_err"] for r in const),
+        "turn_rate_rel_err": max(turning) if turning else None,
+        "gamma_r2": min(r["gamma_r2"] for r in const),
+        "path_rel_err": max(r["path_rel_err"] for r in seq),
+        "heading_err": max(r["heading_err"] for r in seq),
+        "path_rel_err_mean": float(np.mean([r["path_rel_err"] for r in seq])),
+        "heading_err_mean": float(np.mean([r["heading_err"] for r in seq])),
+        "sequences": {"count": sequences, "hold": hold, "duration": duration,
+                      "seeds": seeds,
+                      "path_length_mean": float(np.mean([r["path_length"] for r in seq])),
+                      "path_rel_err": [r["path_rel_err"] for r in seq],
+                      "heading_err": [r["heading_err"] for r in seq]},
+        "constant": [{k: v for k, v in r.items()} for r in const],
+    }
+    if long_sequences:
+        long = _sequences(tables, seeds[:long_sequences], long_hold, duration, "decoupled", log)
+        report["long_hold"] = {"hold": long_hold, "count": long_sequences,
+                               "path_rel_err": max(r["path_rel_err"] for r in long),
+                               "heading_err": max(r["heading_err"] for r in long)}
+    if chemoeh_sequences:
+        ch = _sequences(tables, seeds[:chemoeh_sequences], hold, duration, "chemoeh", log)
+        gaps = [_gap(s["ref"], c["ref"]) for s, c in zip(seq, ch)]
+        report["chemoeh"] = {
+            "count": chemoeh_sequences,
+            "path_rel_err": max(r["path_rel_err"] for r in ch),
+            "heading_err": max(r["heading_err"] for r in ch),
+            "decoupled_path_rel_err": max(g[0] for g in gaps),
+            "decoupled_heading_err": max(g[1] for g in gaps)}
+    log(f"worst: speed {report['speed_rel_err']:.4f}, turning {report['turn_rate_err']:.5f} "
+        f"rad/τ, γ R² {report['gamma_r2']:.5f}, path {report['path_rel_err']:.3f}, heading "
+        f"{report['heading_err']:.3f} rad")
+    return report
+
+
+def run_phase_speed_bench(swimmers: int = 1024, dt: float = 0.5, table: str | None = None,
+                          seed: int = 0, log: Callable[[str], None] = print) -> dict:
+    """Raw phase-model steps/s at N = 1 and N = ``swimmers`` against the decoupled model."""
+    from ..envs.limit_cycle import limit_cycle
+    from ..simulation import Simulation
+    tables = _tables(table)
+    spec = tables.spec
+    rng = np.random.default_rng(seed)
+    # baseline: the decoupled model, set_params + advance per step
+    cycle = limit_cycle("decoupled", spec.params, spec.options(), settle=spec.settle)
+    sim = Simulation.restore(cycle.snapshots[0])
+    base_steps = max(4, round(20.0 / dt))
+    controls = rng.uniform(-1, 1, size=(base_steps, 3)) * np.array([1.0, 1.0, 0.0])
+    sim.set_params(spec.point_params(*controls[-1]))   # warm up (compiled kernels, caches)
+    sim.advance(sim.t + dt)
+    start = time.perf_counter()
+    for u in controls:
+        sim.set_params(spec.point_params(*u))
+        sim.advance(sim.t + dt)
+    decoupled = base_steps / (time.perf_counter() - start)
+
+    def phase_rate(n: int, steps: int, parallel: bool = False) -> float:
+        ps = PhaseSwimmers(tables, n, parallel=parallel)
+        ps.reset(np.ones(n, bool), rng.uniform(0, 1, n), np.zeros((n, 3)))
+        ctrl = F.physical(tables, rng.uniform(-1, 1, size=(steps, n, 3)))
+        ps.step(ctrl[0], dt)  # compile / warm up
+        begin = time.perf_counter()
+        for c in ctrl[1:]:
+            ps.step(c, dt)
+        return n * (steps - 1) / (time.perf_counter() - begin)
+
+    one = phase_rate(1, 2000)
+    many = phase_rate(swimmers, 30)
+    threads = phase_rate(swimmers, 30, parallel=True)
+    report = {"dt": dt, "decoupled_steps_per_s": decoupled, "phase_steps_per_s_n1": one,
+              f"phase_steps_per_s_n{swimmers}": many,
+              f"phase_steps_per_s_n{swimmers}_parallel": threads,
+              "numba_threads": numba.get_num_threads(), "swimmers": swimmers,
+              "n1_over_decoupled": one / decoupled, "vector_over_decoupled": many / decoupled,
+              "substep": PhaseSwimmers(tables, 1).substep}
+    log(f"decoupled {decoupled:.0f} steps/s; phase N=1 {one:.0f} steps/s "
+        f"(×{one / decoupled:.0f}); N={swimmers} {many:.0f} swimmer-steps/s "
+        f"(×{many / decoupled:.0f}); parallel on {numba.get_num_threads()} threads "
+        f"{threads:.0f}")
+    return report

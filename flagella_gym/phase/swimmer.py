@@ -1,0 +1,552 @@
+"""The phase-reduced swimmer: N swimmers on the manifold of limit cycles, stepped as arrays.
+
+State per swimmer: the lab pose (x0, y0, θ0) of the base, the beat phase φ ∈ [0, 1) and two
+*effective controls* ũ, ũ_φ ∈ [-1, 1]³ (normalised grid coordinates (a, c, v), see
+:class:`~flagella_gym.phase.tables.TableSpec`): the cycle the beat's shape currently looks like
+and the one that sets its phase speed.  After the control u changes, the beat takes several τ to
+settle on the new cycle; the model lets them relax to u at first order, per axis,
+
+    dũ_k/dt = (u_k − ũ_k) / τ_k,      dũ_φ,k/dt = (u_k − ũ_φ,k) / τ_φ,k,      dφ/dt = 1/T(ũ_φ)
+
+(τ, τ_φ from the table's spec: measured step responses of the decoupled model).  The shape is
+taken on the cycle family at the table phase ψ = φ + o(ũ), where o is the isochron offset
+(:func:`~flagella_gym.phase.tables.assemble`): γ(s, t) = Γ(s; ψ, ũ).  The rigid-body velocity
+is the decoupled model's balance A(Γ) applied to the rate of change of that shape, which is
+linear in γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇:
+
+    V = T(ũ) ψ̇ V_cycle(ψ, ũ) + Σ_k W_k(ψ, ũ) ũ̇_k,      ψ̇ = 1/T(ũ_φ) + ∇o·ũ̇
+
+(V_cycle = A(Γ) Γ_ψ / T from the tables; W_k = A(Γ)·∂Γ/∂ũ_k, the motion a shape change alone
+causes -- e.g. the head turning while the mean curvature follows a new C; computed once per
+table).  On a cycle (ũ = ũ_φ = u) this is V_cycle exactly.  The pose is integrated with the
+decoupled model's trapezoid rule on sub-steps of ``substep`` τ.
+
+Interpolation: periodic Catmull-Rom cubic in φ (C¹), multilinear over the control grid (C⁰: no
+jumps in velocity across grid cells).
+
+Controls are physical (μa, Sp, C); :meth:`PhaseSwimmers.normalise` maps them to grid
+coordinates (a ValueError if outside the table).  Everything is float64 numpy/numba, no Python
+loop over swimmers: the same inputs give the same outputs bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+
+import numba
+import numpy as np
+
+from ..physics.decoupled import _one
+from .tables import PhaseTables
+
+__all__ = ["PhaseSwimmers", "physical_controls", "shape_velocity_table"]
+
+#: relaxation times τ_k (τ) of the effective control per axis (activity, asymmetry,
+#: viscosity) and of the one that sets the phase speed dφ/dt = 1/T(ũ_φ): the table spec's
+#: (TableSpec.relaxation, .phase_relaxation), used unless given
+CONTROL_NAMES = ("mu_a", "sp", "curvature")
+
+
+def shape_velocity_table(tables: PhaseTables) -> np.ndarray:
+    """W (na, nc, nv, M, 3 axes, 3): head-frame (U_x, U_y, Ω) per unit rate of each normalised
+    control at fixed phase, from the decoupled balance A(Γ) applied to ∂Γ/∂ũ_k (central
+    differences on the grid, one-sided at its edges; 0 along a one-point axis)."""
+    from ..physics.decoupled import body_vector
+    spec = tables.spec
+    body = body_vector(spec.params)
+    gamma = tables.gamma.astype(np.float64)
+    shape = gamma.shape[:4]
+    out = np.zeros(shape + (3, 3))
+    axes = spec.axes()
+    for k in range(3):
+        n = gamma.shape[k]
+        if n == 1:
+            continue
+        step = axes[k][1] - axes[k][0]
+        d = np.gradient(gamma, step, axis=k)
+        _apply_body(gamma.reshape(-1, gamma.shape[-1]), d.reshape(-1, gamma.shape[-1]),
+                    body, out[..., k, :].reshape(-1, 3))
+    return out
+
+
+@numba.njit(cache=True)
+def _apply_body(gamma, rate, body, out):  # pragma: no cover - compiled
+    for i in range(gamma.shape[0]):
+        out[i] = _one(gamma[i], rate[i], 0.0, body[0], body[1], body[2], body[3], body[4])
+
+
+#: resampling factors of the phase samples held in memory (see PhaseSwimmers.__init__)
+_OVERSAMPLE_VELOCITY = 4
+_OVERSAMPLE_FIELDS = 2
+
+
+def _upsample(samples: np.ndarray, factor: int) -> np.ndarray:
+    """Periodic samples along axis 3 (…, M, …) → (…, factor·M, …) of the same band-limited
+    Fourier series (float64)."""
+    M = samples.shape[3]
+    coef = np.fft.rfft(samples.astype(np.float64), axis=3)
+    if M % 2 == 0:   # split the Nyquist term evenly so the series stays real and symmetric
+        coef[:, :, :, -1] *= 0.5
+    pad = [(0, 0)] * samples.ndim
+    pad[3] = (0, (factor * M) // 2 + 1 - coef.shape[3])
+    return np.fft.irfft(np.pad(coef, pad) * factor, n=factor * M, axis=3)
+
+
+#: derived lookup arrays per (tables object, shape-velocity gain), shared read-only by every
+#: PhaseSwimmers on the same tables (a vector env of many single envs must not hold ~15 MB each)
+_DERIVED: dict[tuple[int, float], tuple[weakref.ref, dict[str, np.ndarray]]] = {}
+
+
+def _derived(tables: PhaseTables, gain: float) -> dict[str, np.ndarray]:
+    """The model's lookup arrays for ``tables`` (computed once per tables object and gain)."""
+    key = (id(tables), gain)
+    hit = _DERIVED.get(key)
+    if hit is not None and hit[0]() is tables:
+        return hit[1]
+    w = gain * shape_velocity_table(tables) if gain else np.zeros(
+        tables.velocity.shape[:4] + (3, 3))
+    # one block of 12 numbers per (grid point, phase): V_cycle (3) then W (3 × 3).  The
+    # tables keep harmonics up to M/2 (the velocity has a few % near there), which a cubic
+    # on M samples would misrepresent: resample the band-limited series finer.
+    vel = np.concatenate([tables.velocity, w.reshape(w.shape[:4] + (9,))], axis=-1)
+    fields = np.stack([tables.gamma, tables.n_plus, tables.n_minus], axis=-1)
+    out = {"vel": np.ascontiguousarray(_upsample(vel, _OVERSAMPLE_VELOCITY)),
+           # per grid point: isochron offset o, its gradient over (a, c, v), frequency 1/T
+           "aux": np.ascontiguousarray(_aux_table(tables)),
+           "fields": np.ascontiguousarray(_upsample(fields.astype(np.float64),
+                                                    _OVERSAMPLE_FIELDS))}
+    for k in list(_DERIVED):   # forget tables that are gone
+        if _DERIVED[k][0]() is None:
+            del _DERIVED[k]
+    _DERIVED[key] = (weakref.ref(tables), out)
+    return out
+
+
+def _aux_table(tables: PhaseTables) -> np.ndarray:
+    """(na, nc, nv, 5): isochron offset o (periods), ∂o/∂(a, c, v), frequency 1/T (1/τ)."""
+    o = (np.zeros(tables.period.shape) if tables.isochron_offset is None
+         else tables.isochron_offset.astype(np.float64))
+    out = np.zeros(o.shape + (5,))
+    out[..., 0] = o
+    for k, axis in enumerate(tables.spec.axes()):
+        if axis.size > 1:
+            out[..., 1 + k] = np.gradient(o, axis[1] - axis[0], axis=k)
+    out[..., 4] = 1.0 / tables.period
+    return out
+
+
+def _times(name: str, value) -> np.ndarray:
+    value = np.asarray(value, float)
+    if value.shape != (3,) or not np.all(np.isfinite(value)) or not np.all(value > 0):
+        raise ValueError(f"{name} must be 3 finite times in (0, inf) τ (activity, asymmetry, "
+                         f"viscosity), got {value!r}")
+    return value
+
+
+class PhaseSwimmers:
+    """N phase-reduced swimmers (module docstring).
+
+    Args:
+        tables: the limit-cycle tables.
+        n: number of swimmers (≥ 1).
+        relaxation: τ_k of (activity, asymmetry, viscosity), each > 0, τ (default: the
+            table spec's, with which its phases were calibrated).
+        phase_relaxation: the same for the control that sets the phase speed.
+        substep: pose/phase integration sub-step, τ, in (0, 0.5].
+        shape_velocity: gain of the shape-change velocity W·ũ̇ (1: the decoupled balance).
+        parallel: step the swimmers on all numba threads (same results bit for bit).
+    """
+
+    def __init__(self, tables: PhaseTables, n: int, *,
+                 relaxation: tuple[float, float, float] | None = None,
+                 phase_relaxation: tuple[float, float, float] | None = None,
+                 substep: float = 0.05, shape_velocity: float = 1.0, parallel: bool = False):
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
+        # the table's phases are calibrated with its spec's constants (TableSpec.switch_time)
+        relaxation = _times("relaxation", tables.spec.relaxation if relaxation is None
+                            else relaxation)
+        phase_relaxation = _times("phase_relaxation", tables.spec.phase_relaxation
+                                  if phase_relaxation is None else phase_relaxation)
+        if not (math.isfinite(shape_velocity) and shape_velocity >= 0):
+            raise ValueError(f"shape_velocity must be a gain in [0, inf), got {shape_velocity!r}")
+        if not (0.0 < substep <= 0.5):
+            raise ValueError(f"substep must be in (0, 0.5] τ, got {substep!r}")
+        self.tables = tables
+        self.n = int(n)
+        self.relaxation = relaxation
+        self.phase_relaxation = phase_relaxation
+        self.substep = float(substep)
+        self.parallel = bool(parallel)
+        self._kernel = _step_parallel if parallel else _step
+        spec = tables.spec
+        self._gain = float(shape_velocity)
+        derived = _derived(tables, self._gain)
+        self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
+        self._shape = np.array(tables.velocity.shape[:3], np.int64)
+        self._spans = np.log([spec.activity_span, spec.viscosity_span])
+        self.pose = np.zeros((n, 3))
+        self.phase = np.zeros(n)
+        self.effective = np.zeros((n, 3))
+        self.effective_phase = np.zeros((n, 3))
+        self.t = np.zeros(n)
+
+    # -- controls ----------------------------------------------------------------------
+    def normalise(self, controls: np.ndarray) -> np.ndarray:
+        """Physical controls (N, 3) = (μa, Sp, C) → grid coordinates (N, 3) = (a, c, v).
+
+        Raises ValueError if a control is not finite or outside the table's range (a one-point
+        axis accepts any value: the table does not depend on it)."""
+        controls = np.asarray(controls, float)
+        if controls.shape != (self.n, 3):
+            raise ValueError(f"controls must have shape ({self.n}, 3) = (mu_a, sp, curvature) "
+                             f"per swimmer, got {controls.shape}")
+        if not np.all(np.isfinite(controls)):
+            raise ValueError("controls must be finite")
+        spec = self.tables.spec
+        if np.any(controls[:, 0] <= 0) or np.any(controls[:, 1] <= 0):
+            raise ValueError("controls: mu_a and sp must be in (0, inf)")
+        a = np.log(controls[:, 0] / spec.params.mu_a) / self._spans[0]
+        v = np.log(controls[:, 1] / spec.params.sp) / self._spans[1]
+        c = controls[:, 2] / spec.max_curvature
+        out = np.stack([a, c, v], axis=1)
+        limits = {"mu_a": (spec.params.mu_a / spec.activity_span,
+                           spec.params.mu_a * spec.activity_span),
+                  "curvature": (-spec.max_curvature, spec.max_curvature),
+                  "sp": (spec.params.sp / spec.viscosity_span,
+                         spec.params.sp * spec.viscosity_span)}
+        for k, name in enumerate(("mu_a", "curvature", "sp")):
+            if self._shape[k] == 1:
+                out[:, k] = 0.0
+                continue
+            bad = np.abs(out[:, k]) > 1.0 + 1e-9
+            if np.any(bad):
+                raise ValueError(f"controls: {name} must be in [{limits[name][0]:.6g}, "
+                                 f"{limits[name][1]:.6g}] (the table's range), got "
+                                 f"{controls[bad, CONTROL_NAMES.index(name)][0]!r}")
+        return np.clip(out, -1.0, 1.0)
+
+    # -- state -------------------------------------------------------------------------
+    def reset(self, mask: np.ndarray, phase: np.ndarray, pose: np.ndarray,
+              controls: np.ndarray | None = None) -> None:
+        """Start the swimmers where ``mask`` (N,) is true on the limit cycle of ``controls``
+        (N, 3) physical (default: the base control) at phase ``phase`` (N,) (φ = k/16 is the
+        base cycle's cached snapshot k), base pose ``pose`` (N, 3) = (x0, y0, θ0); t = 0."""
+        mask = np.asarray(mask, bool)
+        if mask.shape != (self.n,):
+            raise ValueError(f"mask must have shape ({self.n},), got {mask.shape}")
+        phase = np.asarray(phase, float)
+        pose = np.asarray(pose, float)
+        if phase.shape != (self.n,) or not np.all(np.isfinite(phase)):
+            raise ValueError(f"phase must be finite with shape ({self.n},), got {phase.shape}")
+        if pose.shape != (self.n, 3) or not np.all(np.isfinite(pose)):
+            raise ValueError(f"pose must be finite with shape ({self.n}, 3), got {pose.shape}")
+        u = np.zeros((self.n, 3)) if controls is None else self.normalise(controls)
+        self.phase[mask] = np.mod(phase[mask], 1.0)
+        self.pose[mask] = pose[mask]
+        self.effective[mask] = u[mask]
+        self.effective_phase[mask] = u[mask]
+        self.t[mask] = 0.0
+
+    def step(self, controls: np.ndarray, dt: float) -> None:
+        """Hold physical ``controls`` (N, 3) = (μa, Sp, C) for ``dt`` τ on every swimmer."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")
+        u = self.normalise(controls)
+        nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
+        self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
+                     self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
+        self.t += dt
+
+    def fields(self, sensor_index: np.ndarray) -> dict[str, np.ndarray]:
+        """γ (rad, head frame), n⁺, n⁻ at nodes ``sensor_index`` (K,), each (N, K)."""
+        idx = np.asarray(sensor_index, np.int64)
+        m = self._fields.shape[-2]
+        if idx.ndim != 1 or np.any(idx < 0) or np.any(idx >= m):
+            raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
+        out = np.empty((self.n, idx.size, 3))
+        _fields(self.phase, self.effective, idx, self._fields, self._aux, self._shape, out)
+        return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
+
+    def velocity(self, controls: np.ndarray) -> np.ndarray:
+        """Head-frame (U_x, U_y, Ω) (N, 3) now, with ``controls`` (N, 3) applied."""
+        u = self.normalise(controls)
+        out = np.empty((self.n, 3))
+        _velocity_all(self.phase, self.effective, self.effective_phase, u, self.relaxation,
+                      self.phase_relaxation, self._vel, self._aux, self._shape, out)
+        return out
+
+    def __getstate__(self) -> dict:
+        # the compiled kernel and the derived arrays are rebuilt from the tables on load
+        state = {k: v for k, v in self.__dict__.items()
+                 if k not in ("_kernel", "_vel", "_aux", "_fields")}
+        state["_gain"] = self._gain
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._kernel = _step_parallel if self.parallel else _step
+        derived = _derived(self.tables, self._gain)
+        self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Copies of the state arrays (for snapshots and pickling)."""
+        return {"pose": self.pose.copy(), "phase": self.phase.copy(),
+                "effective": self.effective.copy(),
+                "effective_phase": self.effective_phase.copy(), "t": self.t.copy()}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        for k in ("pose", "phase", "effective", "effective_phase", "t"):
+            getattr(self, k)[...] = state[k]
+
+
+# -- compiled kernels ----------------------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _axis(x, n):
+    """Lower index and weight of grid coordinate x ∈ [-1, 1] on an n-point axis."""
+    if n == 1:
+        return 0, 0.0
+    f = (x + 1.0) * 0.5 * (n - 1)
+    if f <= 0.0:
+        return 0, 0.0
+    i = int(f)
+    if i >= n - 1:
+        return n - 2, 1.0
+    return i, f - i
+
+
+@numba.njit(cache=True, inline="always")
+def _catmull(phase, M):
+    """Periodic Catmull-Rom: first sample index and 4 weights at phase ∈ [0, 1)."""
+    f = phase * M
+    i = int(math.floor(f))
+    t = f - i
+    t2, t3 = t * t, t * t * t
+    w0 = 0.5 * (-t3 + 2.0 * t2 - t)
+    w1 = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0)
+    w2 = 0.5 * (-3.0 * t3 + 4.0 * t2 + t)
+    w3 = 0.5 * (t3 - t2)
+    return i - 1, w0, w1, w2, w3
+
+
+@numba.njit(cache=True)
+def _interp(table, phase, u, shape, out):  # pragma: no cover - compiled
+    """Multilinear over the grid × Catmull-Rom over phase of table (na, nc, nv, M, q) → out (q,)."""
+    M = table.shape[3]
+    q = table.shape[4]
+    ia, wa = _axis(u[0], shape[0])
+    ic, wc = _axis(u[1], shape[1])
+    iv, wv = _axis(u[2], shape[2])
+    j0, p0, p1, p2, p3 = _catmull(phase, M)
+    pw = (p0, p1, p2, p3)
+    for r in range(q):
+        out[r] = 0.0
+    for da in range(2):
+        ga = wa if da else 1.0 - wa
+        if ga == 0.0:
+            continue
+        for dc in range(2):
+            gc = wc if dc else 1.0 - wc
+            if gc == 0.0:
+                continue
+            for dv in range(2):
+                gv = wv if dv else 1.0 - wv
+                if gv == 0.0:
+                    continue
+                g = ga * gc * gv
+                for jj in range(4):
+                    j = (j0 + jj) % M
+                    w = g * pw[jj]
+                    for r in range(q):
+                        out[r] += w * table[ia + da, ic + dc, iv + dv, j, r]
+
+
+@numba.njit(cache=True)
+def _grid_interp(table, u, shape, out):  # pragma: no cover - compiled
+    """Multilinear interpolation of table (na, nc, nv, q) at u → out (q,)."""
+    ia, wa = _axis(u[0], shape[0])
+    ic, wc = _axis(u[1], shape[1])
+    iv, wv = _axis(u[2], shape[2])
+    q = table.shape[3]
+    for r in range(q):
+        out[r] = 0.0
+    for da in range(2):
+        ga = wa if da else 1.0 - wa
+        if ga == 0.0:
+            continue
+        for dc in range(2):
+            gc = wc if dc else 1.0 - wc
+            if gc == 0.0:
+                continue
+            for dv in range(2):
+                gv = wv if dv else 1.0 - wv
+                if gv == 0.0:
+                    continue
+                g = ga * gc * gv
+                for r in range(q):
+                    out[r] += g * table[ia + da, ic + dc, iv + dv, r]
+
+
+@numba.njit(cache=True, inline="always")
+def _freq_at(aux, u, shape):  # pragma: no cover - compiled
+    """Frequency 1/T (1/τ) of the cycle at u (multilinear; no allocation: inner loop)."""
+    ia, wa = _axis(u[0], shape[0])
+    ic, wc = _axis(u[1], shape[1])
+    iv, wv = _axis(u[2], shape[2])
+    f = 0.0
+    for da in range(2):
+        ga = wa if da else 1.0 - wa
+        if ga == 0.0:
+            continue
+        for dc in range(2):
+            gc = wc if dc else 1.0 - wc
+            if gc == 0.0:
+                continue
+            for dv in range(2):
+                gv = wv if dv else 1.0 - wv
+                if gv == 0.0:
+                    continue
+                f += ga * gc * gv * aux[ia + da, ic + dc, iv + dv, 4]
+    return f
+
+
+@numba.njit(cache=True)
+def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma: no cover
+    """Head-frame velocity v (3,) of a swimmer at phase φ, shape control ueff, phase-speed
+    control uphase, target control u.  The shape is Γ(ψ, ũ) with ψ = φ + o(ũ) (o: isochron
+    offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k."""
+    _grid_interp(aux, ueff, shape, abuf)
+    psi = phase + abuf[0]
+    psi -= math.floor(psi)
+    _interp(vel, psi, ueff, shape, buf)
+    psidot = _freq_at(aux, uphase, shape)  # 1/T(ũ_φ)
+    for k in range(3):
+        rate = (u[k] - ueff[k]) / tau[k]
+        psidot += abuf[1 + k] * rate
+    scale = psidot / abuf[4]              # × T(ũ)
+    for r in range(3):
+        v[r] = buf[r] * scale
+    for k in range(3):
+        rate = (u[k] - ueff[k]) / tau[k]
+        if rate != 0.0:
+            for r in range(3):
+                v[r] += buf[3 + 3 * k + r] * rate
+
+
+def _step_impl(pose, phase, ueff, uphase, u, dt, nsub, tau, tau_phase, vel, aux,
+          shape):  # pragma: no cover
+    h = dt / nsub
+    decay = np.exp(-h / tau)
+    decay_phase = np.exp(-h / tau_phase)
+    for n in numba.prange(pose.shape[0]):
+        # per swimmer (thread-local under prange): swimmers never share state, so the
+        # result does not depend on the thread count
+        buf = np.empty(vel.shape[4])
+        abuf = np.empty(aux.shape[3])
+        before = np.empty(3)
+        after = np.empty(3)
+        ue = ueff[n].copy()
+        up = uphase[n].copy()
+        un = u[n]
+        ph = phase[n]
+        x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
+        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
+        f0 = _freq_at(aux, up, shape)
+        for _ in range(nsub):
+            for k in range(3):
+                ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
+                up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
+            f1 = _freq_at(aux, up, shape)
+            ph += 0.5 * h * (f0 + f1)
+            ph -= math.floor(ph)
+            _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
+            # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
+            th1 = th + 0.5 * h * (before[2] + after[2])
+            c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
+            x += 0.5 * h * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))
+            y += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
+            th = th1
+            f0 = f1
+            for r in range(3):
+                before[r] = after[r]
+        pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
+        phase[n] = ph
+        ueff[n] = ue
+        uphase[n] = up
+
+
+_step = numba.njit(cache=True)(_step_impl)
+_step_parallel = numba.njit(cache=True, parallel=True)(_step_impl)
+
+
+@numba.njit(cache=True)
+def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
+                  out):  # pragma: no cover
+    buf = np.empty(vel.shape[4])
+    abuf = np.empty(aux.shape[3])
+    v = np.empty(3)
+    for n in range(phase.shape[0]):
+        _body(vel, aux, phase[n], ueff[n], uphase[n], u[n], tau, shape, buf, abuf, v)
+        out[n] = v
+
+
+@numba.njit(cache=True)
+def _fields(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
+    """out (N, K, 3) = (γ, n⁺, n⁻) at nodes idx from table (na, nc, nv, M, m, 3), at the
+    table phase ψ = φ + o(ũ)."""
+    M = table.shape[3]
+    abuf = np.empty(aux.shape[3])
+    for n in range(phase.shape[0]):
+        _grid_interp(aux, ueff[n], shape, abuf)
+        psi = phase[n] + abuf[0]
+        psi -= math.floor(psi)
+        ia, wa = _axis(ueff[n, 0], shape[0])
+        ic, wc = _axis(ueff[n, 1], shape[1])
+        iv, wv = _axis(ueff[n, 2], shape[2])
+        j0, p0, p1, p2, p3 = _catmull(psi, M)
+        pw = (p0, p1, p2, p3)
+        out[n] = 0.0
+        for da in range(2):
+            ga = wa if da else 1.0 - wa
+            if ga == 0.0:
+                continue
+            for dc in range(2):
+                gc = wc if dc else 1.0 - wc
+                if gc == 0.0:
+                    continue
+                for dv in range(2):
+                    gv = wv if dv else 1.0 - wv
+                    if gv == 0.0:
+                        continue
+                    g = ga * gc * gv
+                    for jj in range(4):
+                        j = (j0 + jj) % M
+                        w = g * pw[jj]
+                        for kk in range(idx.size):
+                            for r in range(3):
+                                out[n, kk, r] += w * table[ia + da, ic + dc, iv + dv, j,
+                                                           idx[kk], r]
+
+
+def physical_controls(actions: np.ndarray, names: tuple[str, ...], params,
+                      activity_span: float, viscosity_span: float,
+                      max_curvature: float) -> np.ndarray:
+    """The env's action map, vectorised: actions (N, k) in [-1, 1] named ``names`` (from
+    ``activity``, ``viscosity``, ``asymmetry``) → physical controls (N, 3) = (μa, Sp, C); an
+    action not in ``names`` holds its base value (as SwimmerEnv.physical_params does)."""
+    actions = np.asarray(actions, float)
+    n = actions.shape[0]
+    out = np.empty((n, 3))
+    out[:, 0], out[:, 1], out[:, 2] = params.mu_a, params.sp, params.curvature
+    for j, name in enumerate(names):
+        if name == "activity":
+            out[:, 0] = params.mu_a * activity_span ** actions[:, j]
+        elif name == "viscosity":
+            out[:, 1] = params.sp * viscosity_span ** actions[:, j]
+        elif name == "asymmetry":
+            out[:, 2] = max_curvature * actions[:, j]
+        else:
+            raise ValueError(f"names must be from ('activity', 'viscosity', 'asymmetry'), "
+                             f"got {name!r}")
+    return out
