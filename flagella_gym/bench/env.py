@@ -10,6 +10,10 @@ the batched vector env against ``SyncVectorEnv``.
    same envs, and against ``SyncVectorEnv`` on the IDA integrator (the pre-compiled
    baseline).  ``batched_speedup`` = sync time / batched time for the same swimmer-steps,
    i.e. the per-swimmer throughput ratio; the observations are checked to be identical.
+3. The phase rung (``model="phase"``): ``phase_steps_per_s`` for one env through ``gym.make``
+   (random actions, so every step changes the controls), ``phase_vector_steps_per_s`` for
+   1024 envs through ``gym.make_vec``, and ``phase_over_decoupled`` against step 1's
+   decoupled env.
 """
 
 from __future__ import annotations
@@ -85,6 +89,36 @@ def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print
     return out
 
 
+def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 5, seed: int = 0,
+               log=print) -> dict:
+    """Env steps/s of the phase rung: one env through gym.make, and ``num_envs`` through
+    gym.make_vec (today the batched vector env over single envs; the decoupled rung's steps/s
+    of the same run is the baseline)."""
+    env = gym.make(ENV_ID, model="phase")
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, size=(steps,) + env.action_space.shape)
+    env.step(actions[0])                       # compiles / loads the kernels
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    single = steps / (time.perf_counter() - start)
+    vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="phase")
+    vec.reset(seed=seed)
+    vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    start = time.perf_counter()
+    for _ in range(vector_steps):
+        vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    vector = num_envs * vector_steps / (time.perf_counter() - start)
+    vec.close()
+    log(f"phase rung: {single:.0f} env steps/s (one env), {vector:.0f} swimmer-steps/s "
+        f"({num_envs} envs through make_vec)")
+    return {"phase_steps_per_s": single, "phase_vector_steps_per_s": vector,
+            "phase_vector_envs": num_envs}
+
+
 def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_steps: int = 20,
                   log=print) -> dict:
     """Time env and raw solver for both models, then batched vs sync; returns the report."""
@@ -100,4 +134,7 @@ def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_ste
     report["env_over_raw_max"] = max(report["env_over_raw"].values())
     report["vector"] = batched_vs_sync(num_envs, vector_steps, seed, log)
     report["batched_speedup"] = report["vector"]["batched_speedup"]
+    report.update(phase_rung(seed=seed, log=log))
+    report["phase_over_decoupled"] = (report["phase_steps_per_s"]
+                                      / report["steps_per_s"]["decoupled"])
     return report

@@ -127,3 +127,11 @@ def get_rung(name: str) -> Rung:
     if name in rung_names():
         return MechanisticRung(name)
     raise ValueError(f"model must be one of {rung_names()}, got {name!r}")
+
+
+def _register_package_rungs() -> None:
+    from ..phase.rung import PhaseRung
+    register_rung(PhaseRung())
+
+
+_register_package_rungs()
