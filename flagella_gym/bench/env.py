@@ -14,6 +14,9 @@ the batched vector env against ``SyncVectorEnv``.
    (random actions, so every step changes the controls), ``phase_vector_steps_per_s`` for
    1024 envs through ``gym.make_vec``, and ``phase_over_decoupled`` against step 1's
    decoupled env.
+4. Bang-bang actions on the decoupled env at the default spans and at the widest documented
+   ones: ``default_activity_steps_per_s``, ``wide_activity_steps_per_s`` and the solver
+   failures of each (issue 15's targets: a ratio ≥ 1/3, failures ≤ 0.1 %).
 """
 
 from __future__ import annotations
@@ -119,6 +122,39 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 5, s
             "phase_vector_envs": num_envs}
 
 
+#: The widest activity span the envs document (issue 15: at least 3), with max_curvature 1.5.
+WIDE_SPANS = {"activity_span": 3.0, "max_curvature": 1.5}
+
+
+def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:
+    """Decoupled env steps/s under bang-bang actions (all three actions, 0.5 τ steps) at the
+    default spans and at :data:`WIDE_SPANS`, and the solver failures of each."""
+    out = {}
+    for label, spans in (("default", {}), ("wide", WIDE_SPANS)):
+        env = gym.make(ENV_ID, model="decoupled", actions=("activity", "viscosity", "asymmetry"),
+                       max_time=1e4, **spans)
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        actions = rng.choice([-1.0, 1.0], size=(steps,) + env.action_space.shape)
+        failures = 0
+        start = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, info = env.step(a)
+            failures += info["solver_failed"]
+            if terminated or truncated:
+                env.reset()
+        out[f"{label}_activity_steps_per_s"] = steps / (time.perf_counter() - start)
+        out[f"{label}_activity_solver_failures"] = failures
+    out["wide_over_default"] = (out["wide_activity_steps_per_s"]
+                                / out["default_activity_steps_per_s"])
+    log(f"bang-bang actions: {out['default_activity_steps_per_s']:.1f} steps/s at the default "
+        f"spans, {out['wide_activity_steps_per_s']:.1f} at {WIDE_SPANS} "
+        f"(ratio {out['wide_over_default']:.3f}); solver failures "
+        f"{out['default_activity_solver_failures']} / {out['wide_activity_solver_failures']} "
+        f"of {steps}")
+    return out
+
+
 def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_steps: int = 20,
                   log=print) -> dict:
     """Time env and raw solver for both models, then batched vs sync; returns the report."""
@@ -135,6 +171,7 @@ def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_ste
     report["vector"] = batched_vs_sync(num_envs, vector_steps, seed, log)
     report["batched_speedup"] = report["vector"]["batched_speedup"]
     report.update(phase_rung(seed=seed, log=log))
+    report.update(activity_spans(steps=steps, seed=seed, log=log))
     report["phase_over_decoupled"] = (report["phase_steps_per_s"]
                                       / report["steps_per_s"]["decoupled"])
     return report
