@@ -19,6 +19,7 @@ import numpy as np
 
 from ..models import get_model, model_names
 from ..parameters import SwimmerParams
+from ..registry import Registry
 from ..simulation import Simulation, SolverOptions
 from .limit_cycle import limit_cycle, place
 
@@ -102,28 +103,23 @@ class MechanisticRung:
         return Simulation.restore(snapshot)
 
 
-_RUNGS: dict[str, Rung] = {}
+_RUNGS: Registry[Rung] = Registry("model", Rung)
 
-
-def register_rung(rung: Rung) -> Rung:
-    """Make ``rung`` available to the envs as ``model=rung.name``; returns it."""
-    if not isinstance(rung, Rung):
-        raise TypeError(f"{rung!r} does not implement flagella_gym.envs.rungs.Rung")
-    _RUNGS[rung.name] = rung
-    return rung
+#: Make a rung available to the envs as ``model=rung.name``; returns it.
+register_rung = _RUNGS.register
 
 
 def rung_names() -> tuple[str, ...]:
     """The envs' models: every swimming registered model, then the other rungs."""
     swimmers = tuple(n for n in model_names()
                      if issubclass(get_model(n).params_type, SwimmerParams))
-    return swimmers + tuple(n for n in _RUNGS if n not in swimmers)
+    return swimmers + tuple(n for n in _RUNGS.names() if n not in swimmers)
 
 
 def get_rung(name: str) -> Rung:
     """The rung ``name`` (ValueError naming the valid ones)."""
     if name in _RUNGS:
-        return _RUNGS[name]
+        return _RUNGS.get(name)
     if name in rung_names():
         return MechanisticRung(name)
     raise ValueError(f"model must be one of {rung_names()}, got {name!r}")

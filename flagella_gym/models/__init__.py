@@ -7,6 +7,7 @@ one is a module with such a class, registered with :func:`register` -- nothing e
 
 from __future__ import annotations
 
+from ..registry import Registry
 from .bodies import FixedFrame, PoseInState, RigidBody
 from .chemoeh import ChemoEHModel
 from .decoupled import DecoupledModel
@@ -16,34 +17,16 @@ from .rd import RDModel
 __all__ = ["Model", "Body", "BodyRow", "Integrator", "FixedFrame", "PoseInState", "RigidBody",
            "register", "unregister", "get_model", "model_names", "MODEL_NAMES"]
 
-_REGISTRY: dict[str, Model] = {}
+_MODELS: Registry[Model] = Registry("model", Model)
 
-
-def register(model: Model) -> Model:
-    """Make ``model`` available by its name to simulations, sweeps and the CLI; returns it."""
-    if not isinstance(model, Model):
-        raise TypeError(f"{model!r} does not implement flagella_gym.models.Model")
-    _REGISTRY[model.name] = model
-    return model
-
-
-def unregister(name: str) -> None:
-    """Remove the model ``name`` (registered with :func:`register`)."""
-    get_model(name)
-    del _REGISTRY[name]
-
-
-def model_names() -> tuple[str, ...]:
-    """Registered model names, in registration order."""
-    return tuple(_REGISTRY)
-
-
-def get_model(name: str) -> Model:
-    """The registered model ``name`` (ValueError naming the valid ones)."""
-    try:
-        return _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"model must be one of {model_names()}, got {name!r}") from None
+#: Make a model available by its name to simulations, sweeps and the CLI; returns it.
+register = _MODELS.register
+#: Remove a registered model by name.
+unregister = _MODELS.unregister
+#: Registered model names, in registration order.
+model_names = _MODELS.names
+#: The registered model of a name (ValueError naming the valid ones).
+get_model = _MODELS.get
 
 
 for _model in (RDModel(), ChemoEHModel(), DecoupledModel()):

@@ -330,84 +330,86 @@ def _catmull(phase, M):
     return i - 1, w0, w1, w2, w3
 
 
+#: the 8 corners (da, dc, dv) of a grid cell, in the order their weights are summed
+_CORNERS = ((0, 0, 0), (0, 0, 1), (0, 1, 0), (0, 1, 1), (1, 0, 0), (1, 0, 1), (1, 1, 0),
+            (1, 1, 1))
+
+
+@numba.njit(cache=True, inline="always")
+def _corners(u, shape):  # pragma: no cover - compiled
+    """The cell of control u (3,) on the grid ``shape``: its lower indices (ia, ic, iv) and
+    the multilinear weights of its 8 corners in :data:`_CORNERS` order (0 where an axis
+    weight is 0, so a one-point axis never reads past its end).  No allocation."""
+    ia, wa = _axis(u[0], shape[0])
+    ic, wc = _axis(u[1], shape[1])
+    iv, wv = _axis(u[2], shape[2])
+    a0, a1 = 1.0 - wa, wa
+    c0, c1 = 1.0 - wc, wc
+    v0, v1 = 1.0 - wv, wv
+    return ia, ic, iv, (a0 * c0 * v0, a0 * c0 * v1, a0 * c1 * v0, a0 * c1 * v1,
+                        a1 * c0 * v0, a1 * c0 * v1, a1 * c1 * v0, a1 * c1 * v1)
+
+
+@numba.njit(cache=True, inline="always")
+def _cell(u, phase, shape, M):  # pragma: no cover - compiled
+    """The weights of a lookup at control u on the grid ``shape`` and phase ∈ [0, 1) on M
+    periodic samples: lower cell indices (ia, ic, iv), the first phase sample j0 and 32 weights,
+    corner c // 4 (in :data:`_CORNERS` order) times Catmull-Rom weight c % 4 of sample
+    (j0 + c % 4) mod M.  No allocation."""
+    ia, ic, iv, g = _corners(u, shape)
+    j0, p0, p1, p2, p3 = _catmull(phase, M)
+    return ia, ic, iv, j0, (
+        g[0] * p0, g[0] * p1, g[0] * p2, g[0] * p3, g[1] * p0, g[1] * p1, g[1] * p2, g[1] * p3,
+        g[2] * p0, g[2] * p1, g[2] * p2, g[2] * p3, g[3] * p0, g[3] * p1, g[3] * p2, g[3] * p3,
+        g[4] * p0, g[4] * p1, g[4] * p2, g[4] * p3, g[5] * p0, g[5] * p1, g[5] * p2, g[5] * p3,
+        g[6] * p0, g[6] * p1, g[6] * p2, g[6] * p3, g[7] * p0, g[7] * p1, g[7] * p2, g[7] * p3)
+
+
 @numba.njit(cache=True)
 def _interp(table, phase, u, shape, out):  # pragma: no cover - compiled
     """Multilinear over the grid × Catmull-Rom over phase of table (na, nc, nv, M, q) → out (q,)."""
     M = table.shape[3]
     q = table.shape[4]
-    ia, wa = _axis(u[0], shape[0])
-    ic, wc = _axis(u[1], shape[1])
-    iv, wv = _axis(u[2], shape[2])
-    j0, p0, p1, p2, p3 = _catmull(phase, M)
-    pw = (p0, p1, p2, p3)
+    ia, ic, iv, j0, weights = _cell(u, phase, shape, M)
     for r in range(q):
         out[r] = 0.0
-    for da in range(2):
-        ga = wa if da else 1.0 - wa
-        if ga == 0.0:
+    for c in range(32):
+        w = weights[c]
+        if w == 0.0:
             continue
-        for dc in range(2):
-            gc = wc if dc else 1.0 - wc
-            if gc == 0.0:
-                continue
-            for dv in range(2):
-                gv = wv if dv else 1.0 - wv
-                if gv == 0.0:
-                    continue
-                g = ga * gc * gv
-                for jj in range(4):
-                    j = (j0 + jj) % M
-                    w = g * pw[jj]
-                    for r in range(q):
-                        out[r] += w * table[ia + da, ic + dc, iv + dv, j, r]
+        da, dc, dv = _CORNERS[c // 4]
+        j = (j0 + c % 4) % M
+        for r in range(q):
+            out[r] += w * table[ia + da, ic + dc, iv + dv, j, r]
 
 
 @numba.njit(cache=True)
 def _grid_interp(table, u, shape, out):  # pragma: no cover - compiled
     """Multilinear interpolation of table (na, nc, nv, q) at u → out (q,)."""
-    ia, wa = _axis(u[0], shape[0])
-    ic, wc = _axis(u[1], shape[1])
-    iv, wv = _axis(u[2], shape[2])
+    ia, ic, iv, weights = _corners(u, shape)
     q = table.shape[3]
     for r in range(q):
         out[r] = 0.0
-    for da in range(2):
-        ga = wa if da else 1.0 - wa
-        if ga == 0.0:
+    for k in range(8):
+        g = weights[k]
+        if g == 0.0:
             continue
-        for dc in range(2):
-            gc = wc if dc else 1.0 - wc
-            if gc == 0.0:
-                continue
-            for dv in range(2):
-                gv = wv if dv else 1.0 - wv
-                if gv == 0.0:
-                    continue
-                g = ga * gc * gv
-                for r in range(q):
-                    out[r] += g * table[ia + da, ic + dc, iv + dv, r]
+        da, dc, dv = _CORNERS[k]
+        for r in range(q):
+            out[r] += g * table[ia + da, ic + dc, iv + dv, r]
 
 
 @numba.njit(cache=True, inline="always")
 def _freq_at(aux, u, shape):  # pragma: no cover - compiled
     """Frequency 1/T (1/τ) of the cycle at u (multilinear; no allocation: inner loop)."""
-    ia, wa = _axis(u[0], shape[0])
-    ic, wc = _axis(u[1], shape[1])
-    iv, wv = _axis(u[2], shape[2])
+    ia, ic, iv, weights = _corners(u, shape)
     f = 0.0
-    for da in range(2):
-        ga = wa if da else 1.0 - wa
-        if ga == 0.0:
+    for k in range(8):
+        g = weights[k]
+        if g == 0.0:
             continue
-        for dc in range(2):
-            gc = wc if dc else 1.0 - wc
-            if gc == 0.0:
-                continue
-            for dv in range(2):
-                gv = wv if dv else 1.0 - wv
-                if gv == 0.0:
-                    continue
-                f += ga * gc * gv * aux[ia + da, ic + dc, iv + dv, 4]
+        da, dc, dv = _CORNERS[k]
+        f += g * aux[ia + da, ic + dc, iv + dv, 4]
     return f
 
 
@@ -495,38 +497,13 @@ def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
 def _fields(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
     """out (N, K, 3) = (γ, n⁺, n⁻) at nodes idx from table (na, nc, nv, M, m, 3), at the
     table phase ψ = φ + o(ũ)."""
-    M = table.shape[3]
     abuf = np.empty(aux.shape[3])
     for n in range(phase.shape[0]):
         _grid_interp(aux, ueff[n], shape, abuf)
         psi = phase[n] + abuf[0]
         psi -= math.floor(psi)
-        ia, wa = _axis(ueff[n, 0], shape[0])
-        ic, wc = _axis(ueff[n, 1], shape[1])
-        iv, wv = _axis(ueff[n, 2], shape[2])
-        j0, p0, p1, p2, p3 = _catmull(psi, M)
-        pw = (p0, p1, p2, p3)
-        out[n] = 0.0
-        for da in range(2):
-            ga = wa if da else 1.0 - wa
-            if ga == 0.0:
-                continue
-            for dc in range(2):
-                gc = wc if dc else 1.0 - wc
-                if gc == 0.0:
-                    continue
-                for dv in range(2):
-                    gv = wv if dv else 1.0 - wv
-                    if gv == 0.0:
-                        continue
-                    g = ga * gc * gv
-                    for jj in range(4):
-                        j = (j0 + jj) % M
-                        w = g * pw[jj]
-                        for kk in range(idx.size):
-                            for r in range(3):
-                                out[n, kk, r] += w * table[ia + da, ic + dc, iv + dv, j,
-                                                           idx[kk], r]
+        for kk in range(idx.size):
+            _interp(table[:, :, :, :, idx[kk], :], psi, ueff[n], shape, out[n, kk])
 
 
 def physical_controls(actions: np.ndarray, names: tuple[str, ...], params,
