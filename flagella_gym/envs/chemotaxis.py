@@ -1,7 +1,8 @@
 """Chemotaxis-v0: reach the source of a chemoattractant by steering the beat.
 
 ## Description
-A free-swimming sperm (chemoEH or decoupled model) in a chemoattractant field senses the
+A free-swimming sperm (chemoEH, decoupled or phase-reduced model: the rungs of
+:mod:`flagella_gym.envs.rungs`) in a chemoattractant field senses the
 concentration at its head.  A symmetric beat swims straight, so steering needs the asymmetry
 action (static curvature C); the default actions are ``("activity", "asymmetry")``.
 

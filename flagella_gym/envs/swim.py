@@ -1,7 +1,8 @@
 """Swim-v0: swim as far as possible along the initial heading, or hold a target speed.
 
 ## Description
-A free-swimming sperm (chemoEH or decoupled model, bull-sperm parameters at Sp = 1 by default)
+A free-swimming sperm (chemoEH, decoupled or phase-reduced model -- see :mod:`.rungs` --,
+bull-sperm parameters at Sp = 1 by default)
 starts on its beat's limit cycle at a random beat phase and heading.  The agent modulates motor
 activity (and optionally viscosity and beat asymmetry) once per control interval.
 
@@ -25,7 +26,7 @@ Truncated after ``max_time`` τ (default 100) or on a solver failure
 (``info["solver_failed"]``, last finite observation returned).  Never terminated.
 
 ## Arguments
-``gym.make("flagella_gym/Swim-v0", model="chemoeh"|"decoupled", task="distance"|"speed",
+``gym.make("flagella_gym/Swim-v0", model="chemoeh"|"decoupled"|"phase", task="distance"|"speed",
 target_speed=0.02, energy_cost=0.0, **base_options)`` -- base options in
 :class:`flagella_gym.envs.base.SwimmerEnv`.
 """

@@ -94,6 +94,14 @@ class PhaseSwimmer:
     def snapshot(self) -> PhaseSnapshot:
         return PhaseSnapshot(self.tables.spec, self.params, self._model.get_state(), self.steps)
 
+    @classmethod
+    def restore(cls, tables: PhaseTables, snapshot: PhaseSnapshot) -> "PhaseSwimmer":
+        """The swimmer ``snapshot`` was taken of (on ``tables``), continuing identically."""
+        swimmer = cls(tables, snapshot.params)
+        swimmer._model.set_state(snapshot.state)
+        swimmer.steps = snapshot.steps
+        return swimmer
+
 
 class PhaseRung:
     """``model="phase"``: the phase-reduced decoupled swimmer (see the module docstring)."""
@@ -127,7 +135,4 @@ class PhaseRung:
 
     def restore(self, snapshot: PhaseSnapshot) -> PhaseSwimmer:
         tables = self._tables.get(snapshot.spec.key()) or tables_for(snapshot.spec)
-        swimmer = PhaseSwimmer(tables, snapshot.params)
-        swimmer._model.set_state(snapshot.state)
-        swimmer.steps = snapshot.steps
-        return swimmer
+        return PhaseSwimmer.restore(tables, snapshot)
