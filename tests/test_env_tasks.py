@@ -160,3 +160,28 @@ def test_an_env_on_ida_follows_the_bdf_env():
     for a in actions[:3]:
         obs, obs_clone = env.step(a)[0], clone.step(a)[0]
         np.testing.assert_array_equal(obs, obs_clone)
+
+
+def test_sensing_noise_has_the_berg_purcell_relative_spread():
+    """Off by default and at 0: the observations are today's, bit for bit.  With σ = 0.1 the
+    sensed concentration is unbiased with relative std σ/√c (0.2 at c = 0.25, 0.1 at c = 1)."""
+    actions = np.random.default_rng(9).uniform(-1, 1, size=(6, 2))
+    runs = []
+    for kwargs in ({}, {"sensing_noise": 0.0}):
+        env = _make(CHEMOTAXIS, **kwargs)
+        obs = [env.reset(seed=9)[0]] + [env.step(a)[0] for a in actions]
+        runs.append(np.array(obs))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    env = _make(CHEMOTAXIS, sensing_noise=0.1)
+    env.reset(seed=9)
+    for c in (0.25, 1.0):
+        sensed = np.array([env.sense(c) for _ in range(40_000)])
+        assert sensed.mean() == pytest.approx(c, rel=0.01)
+        assert sensed.std() / c == pytest.approx(0.1 / math.sqrt(c), rel=0.03)
+    noisy = _make(CHEMOTAXIS, sensing_noise=0.1)
+    obs, info = noisy.reset(seed=9)
+    assert obs[-1] == 0.0                                   # no "before" at the start
+    obs, _, _, _, info = noisy.step(actions[0])
+    assert obs[-2] != pytest.approx(math.log(info["concentration"]) / 5.0, rel=1e-6)
+    with pytest.raises(ValueError, match="sensing_noise"):
+        _make(CHEMOTAXIS, sensing_noise=-1.0)

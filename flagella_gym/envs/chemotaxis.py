@@ -12,8 +12,10 @@ at C = ±1 the bull-sperm swimmer turns at ≈ 0.05 rad/τ, a path radius of ≈
 
 ## Observation space
 ``Box(-5, 5, (n,), float32)``: γ/2 at ``sensors`` points, optionally n±, the applied action,
-then ``log(c)/5`` at the head (c ∈ (0, 1]) and ``10·Δlog c`` over the last interval.
-Egocentric: no position or bearing of the source.
+then ``log(c)/5`` at the head (c ∈ (0, 1]) and ``10·Δlog c`` over the last interval, with c
+the sensed concentration: exact, or with ``sensing_noise`` σ > 0 receptor noise of Berg–Purcell
+form, relative standard deviation σ/√c (:meth:`ChemotaxisEnv.sense`; ``info["concentration"]``
+stays the true value).  Egocentric: no position or bearing of the source.
 
 ## Rewards
 * progress toward the source per step (L): d_before − d_after (``"gaussian"``, ``"point"``);
@@ -34,7 +36,7 @@ Truncated after ``max_time`` τ, beyond ``domain_radius`` from the start, or on 
 ## Arguments
 ``gym.make("flagella_gym/Chemotaxis-v0", model=..., field="point"|"gaussian"|"linear",
 source_distance=(2, 4), source_radius=0.5, domain_radius=15.0, success_bonus=10.0,
-energy_cost=0.0, max_time=400.0, max_curvature=1.0, **base_options)``.
+energy_cost=0.0, max_time=400.0, max_curvature=1.0, sensing_noise=0.0, **base_options)``.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ class ChemotaxisEnv(SwimmerEnv):
                  source_radius: float = 0.5, domain_radius: float = 15.0,
                  success_bonus: float = 10.0, energy_cost: float = 0.0,
                  actions=("activity", "asymmetry"), max_time: float = 400.0,
-                 max_curvature: float = 1.0, **kwargs):
+                 max_curvature: float = 1.0, sensing_noise: float = 0.0, **kwargs):
         if field not in FIELD_KINDS:
             raise ValueError(f"field must be one of {FIELD_KINDS}, got {field!r}")
         lo, hi = source_distance
@@ -69,6 +71,9 @@ class ChemotaxisEnv(SwimmerEnv):
         check_range("domain_radius", domain_radius, low=hi, low_open=True)
         check_range("success_bonus", success_bonus, low=0.0)
         check_range("energy_cost", energy_cost, low=0.0)
+        check_range("sensing_noise", sensing_noise, low=0.0)
+        self.sensing_noise = float(sensing_noise)
+        self._c_prev: float | None = None
         self.field_kind, self.source_distance = field, (float(lo), float(hi))
         self.source_radius, self.domain_radius = source_radius, domain_radius
         self.success_bonus, self.energy_cost = success_bonus, energy_cost
@@ -83,10 +88,21 @@ class ChemotaxisEnv(SwimmerEnv):
         """Field concentration at ``point`` (2,)."""
         return float(self.field.concentration(point))
 
+    def sense(self, c: float) -> float:
+        """The concentration the head senses where it is ``c``: c itself, or with
+        ``sensing_noise`` σ > 0 a receptor count of Berg–Purcell form, relative standard
+        deviation σ/√c (σ: at c = 1), c + σ√c·ξ with ξ ~ N(0, 1) from the env's
+        ``np_random`` (one draw per observation, so every rung draws alike), floored at
+        1e-12."""
+        if self.sensing_noise == 0.0:
+            return c
+        xi = float(self.np_random.standard_normal())
+        return max(c + self.sensing_noise * math.sqrt(c) * xi, 1e-12)
+
     def _extra_obs(self) -> list[float]:
-        c = self.concentration(self.head_state()["head"])
-        previous = getattr(self, "_c_prev", c)
-        self._c_prev = c  # the next observation's "before"
+        c = self.sense(self.concentration(self.head_state()["head"]))
+        previous = c if self._c_prev is None else self._c_prev
+        self._c_prev = c  # the next observation's "before": what was sensed
         c, previous = max(c, 1e-12), max(previous, 1e-12)
         return [math.log(c) / 5.0, 10.0 * (math.log(c) - math.log(previous))]
 
@@ -106,7 +122,7 @@ class ChemotaxisEnv(SwimmerEnv):
             self.field = LinearGradient(slope=(float(slope[0]), float(slope[1])),
                                         reference=(float(state["head"][0]),
                                                    float(state["head"][1])))
-        self._c_prev = self.concentration(state["head"])
+        self._c_prev = None   # the first observation has no "before"
 
     def _distance(self, head: np.ndarray) -> float:
         return float(np.linalg.norm(head - self.source))
