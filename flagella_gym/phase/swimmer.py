@@ -365,38 +365,35 @@ def _cell(u, phase, shape, M):  # pragma: no cover - compiled
         g[6] * p0, g[6] * p1, g[6] * p2, g[6] * p3, g[7] * p0, g[7] * p1, g[7] * p2, g[7] * p3)
 
 
+@numba.njit(cache=True, inline="always")
+def _accumulate(out, w, row):  # pragma: no cover - compiled
+    """out[r] += w · row[r] for r < row.size (one corner's, or one sample's, share)."""
+    for r in range(row.shape[0]):
+        out[r] += w * row[r]
+
+
 @numba.njit(cache=True)
 def _interp(table, phase, u, shape, out):  # pragma: no cover - compiled
     """Multilinear over the grid × Catmull-Rom over phase of table (na, nc, nv, M, q) → out (q,)."""
     M = table.shape[3]
     q = table.shape[4]
     ia, ic, iv, j0, weights = _cell(u, phase, shape, M)
-    for r in range(q):
-        out[r] = 0.0
+    out[:q] = 0.0
     for c in range(32):
-        w = weights[c]
-        if w == 0.0:
-            continue
-        da, dc, dv = _CORNERS[c // 4]
-        j = (j0 + c % 4) % M
-        for r in range(q):
-            out[r] += w * table[ia + da, ic + dc, iv + dv, j, r]
+        if weights[c] != 0.0:
+            da, dc, dv = _CORNERS[c // 4]
+            _accumulate(out, weights[c], table[ia + da, ic + dc, iv + dv, (j0 + c % 4) % M])
 
 
 @numba.njit(cache=True)
 def _grid_interp(table, u, shape, out):  # pragma: no cover - compiled
     """Multilinear interpolation of table (na, nc, nv, q) at u → out (q,)."""
     ia, ic, iv, weights = _corners(u, shape)
-    q = table.shape[3]
-    for r in range(q):
-        out[r] = 0.0
+    out[:table.shape[3]] = 0.0
     for k in range(8):
-        g = weights[k]
-        if g == 0.0:
-            continue
-        da, dc, dv = _CORNERS[k]
-        for r in range(q):
-            out[r] += g * table[ia + da, ic + dc, iv + dv, r]
+        if weights[k] != 0.0:
+            da, dc, dv = _CORNERS[k]
+            _accumulate(out, weights[k], table[ia + da, ic + dc, iv + dv])
 
 
 @numba.njit(cache=True, inline="always")
