@@ -44,6 +44,7 @@ class BatchedSwimmerEnv(SyncVectorEnv):
         makers: list[Callable[[], gym.Env]] = [
             (lambda: gym.make(env_id, **kwargs)) for _ in range(num_envs)]
         super().__init__(makers, autoreset_mode=autoreset_mode)
+        self._episode_over = np.zeros(num_envs, dtype=bool)   # which envs next-step resets
 
     def reset(self, *, seed=None, options=None):
         """As ``SyncVectorEnv.reset``."""

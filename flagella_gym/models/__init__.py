@@ -15,7 +15,7 @@ from .protocol import Body, BodyRow, Integrator, Model
 from .rd import RDModel
 
 __all__ = ["Model", "Body", "BodyRow", "Integrator", "FixedFrame", "PoseInState", "RigidBody",
-           "register", "unregister", "get_model", "model_names", "MODEL_NAMES"]
+           "register", "unregister", "get_model", "model_names"]
 
 _MODELS: Registry[Model] = Registry("model", Model)
 
@@ -31,6 +31,3 @@ get_model = _MODELS.get
 
 for _model in (RDModel(), ChemoEHModel(), DecoupledModel()):
     register(_model)
-
-#: The package's own models (``model_names()`` also lists registered ones).
-MODEL_NAMES = model_names()
