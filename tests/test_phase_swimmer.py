@@ -183,15 +183,20 @@ def test_bad_input_names_the_parameter(small_tables):
     ps.step(other_sp, 0.5)
 
 
-def test_action_map_is_the_envs(small_tables):
-    # physical_controls is SwimmerEnv.physical_params, vectorised.
-    from flagella_gym.envs.base import SwimmerEnv
+def test_action_map_is_the_envs():
+    # physical_controls (one row per swimmer) is the documented map, and an env's
+    # physical_params is its row; an action the env does not have keeps its base value.
+    from flagella_gym.envs.swim import SwimEnv
     from flagella_gym.phase.swimmer import physical_controls
-    env = SwimmerEnv(model="decoupled", actions=("activity", "asymmetry"), max_curvature=1.0)
+    env = SwimEnv(model="decoupled", actions=("activity", "asymmetry"), max_curvature=1.0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (6, 2))
     got = physical_controls(actions, env.action_names, env.base_params, env.activity_span,
                             env.viscosity_span, env.max_curvature)
+    base = env.base_params
+    expected = np.stack([base.mu_a * 1.5 ** actions[:, 0], np.full(6, base.sp),
+                         1.0 * actions[:, 1]], axis=1)
+    np.testing.assert_allclose(got, expected, rtol=1e-14)
     for a, g in zip(actions, got):
         p = env.physical_params(a)
         assert np.array_equal(g, [p.mu_a, p.sp, p.curvature])

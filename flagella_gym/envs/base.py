@@ -32,6 +32,7 @@ from ..numerics.solver import SolverFailure
 from ..parameters import SwimmerParams, check_range, preset
 from ..simulation import SolverOptions
 from .rungs import START_PHASES, Swimmer, get_rung
+from .task import Task, head_of, physical_controls, planar_norm
 
 __all__ = ["SwimmerEnv", "ACTION_NAMES"]
 
@@ -64,6 +65,8 @@ class SwimmerEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+    #: the index of this env's one swimmer in its task's arrays
+    _ONE = np.zeros(1, np.int64)
 
     def __init__(self, model: str = "chemoeh", actions: Sequence[str] = ("activity",),
                  control_interval: float = 0.5, sensors: int = 8, observe_motors: bool = False,
@@ -96,10 +99,11 @@ class SwimmerEnv(gym.Env):
         self.max_curvature = max_curvature
         self.options = SolverOptions(points=points, integrator=integrator)
         self._rung.prepare(self.base_params, self.options, self._spans())
+        self._task = self.make_task(1)
         self.render_mode = render_mode
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(actions),), np.float32)
         size = sensors * (3 if observe_motors else 1) + (len(actions) if observe_params else 0)
-        size += self._extra_size()
+        size += self._task.extra_size
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (size,), np.float32)
         s = np.linspace(0.0, 1.0, points)
         self._sensor_index = np.rint(np.linspace(0, points - 1, sensors + 1)[1:]).astype(int)
@@ -110,24 +114,23 @@ class SwimmerEnv(gym.Env):
         self._path: list[np.ndarray] = []
         self._advanced: str | None = None   # see set_advanced
 
-    # -- task hooks (overridden by subclasses) -----------------------------------------
-    def _extra_size(self) -> int:
-        return 0
-
-    def _extra_obs(self) -> list[float]:
-        return []
-
-    def _on_reset(self) -> None:
-        """Place task objects (uses self.np_random)."""
-
-    def _reward(self, before: dict, after: dict) -> tuple[float, dict]:
+    # -- the task (defined by subclasses, run here on this env's one swimmer) -----------
+    def make_task(self, n: int) -> Task:
+        """The env's task over ``n`` swimmers (:mod:`.task`); a vector env makes one for all
+        its swimmers."""
         raise NotImplementedError
 
+    def _reward(self, before: dict, after: dict) -> tuple[float, dict]:
+        reward, terms = self._task.reward(self._ONE, before["head"][None], after["head"][None],
+                                          np.array([self._sim.params.mu_a]),
+                                          self.base_params.mu_a, self.control_interval)
+        return float(reward[0]), {k: float(v[0]) for k, v in terms.items()}
+
     def _terminated(self, after: dict) -> bool:
-        return False
+        return bool(self._task.terminated(self._ONE, after["head"][None])[0])
 
     def _out_of_bounds(self, after: dict) -> bool:
-        return False
+        return bool(self._task.out_of_bounds(self._ONE, after["head"][None])[0])
 
     # -- physics helpers ---------------------------------------------------------------
     def _spans(self) -> tuple[float, float, float]:
@@ -135,23 +138,19 @@ class SwimmerEnv(gym.Env):
         return self.activity_span, self.viscosity_span, self.max_curvature
 
     def physical_params(self, action: np.ndarray) -> SwimmerParams:
-        """Swimmer parameters for a (clipped) action vector."""
-        changes: dict[str, float] = {}
-        for name, a in zip(self.action_names, action):
-            if name == "activity":
-                changes["mu_a"] = self.base_params.mu_a * self.activity_span ** float(a)
-            elif name == "viscosity":
-                changes["sp"] = self.base_params.sp * self.viscosity_span ** float(a)
-            else:
-                changes["curvature"] = self.max_curvature * float(a)
-        return self.base_params.replace(**changes)
+        """Swimmer parameters for a (clipped) action vector (:func:`.task.physical_controls`)."""
+        mu_a, sp, curvature = physical_controls(
+            np.asarray(action, float)[None], self.action_names, self.base_params,
+            *self._spans())[0]
+        values = {"activity": ("mu_a", mu_a), "viscosity": ("sp", sp),
+                  "asymmetry": ("curvature", curvature)}
+        return self.base_params.replace(**dict(values[name] for name in self.action_names))
 
     def head_state(self) -> dict:
         """Head centre (2,), heading (rad, direction the head points), time."""
-        x0, y0, theta0 = self._sim.pose
-        eps = self.base_params.head_major
-        head = np.array([x0 - eps * math.cos(theta0), y0 - eps * math.sin(theta0)])
-        return {"head": head, "heading": theta0 + math.pi, "time": self._sim.t}
+        heads, heading = head_of(np.asarray(self._sim.pose, float)[None],
+                                 self.base_params.head_major)
+        return {"head": heads[0], "heading": heading[0], "time": self._sim.t}
 
     def swimmer_fields(self) -> dict[str, np.ndarray]:
         """The current state along the flagellum, arrays (m,): ``s``, lab centreline ``x``,
@@ -177,7 +176,8 @@ class SwimmerEnv(gym.Env):
             parts += [f["n_plus"][self._sensor_index], f["n_minus"][self._sensor_index]]
         if self.observe_params:
             parts.append(self._action)
-        parts.append(np.asarray(self._extra_obs(), float))
+        parts.append(self._task.extra_obs(self._ONE, self.head_state()["head"][None],
+                                          [self.np_random])[0])
         obs = np.clip(np.concatenate(parts), -OBS_BOUND, OBS_BOUND).astype(np.float32)
         return obs
 
@@ -192,8 +192,10 @@ class SwimmerEnv(gym.Env):
         self._advanced = None
         self._t0 = self._sim.t
         self._action = np.zeros(len(self.action_names))
-        self._on_reset()
-        self._path = [self.head_state()["head"]]
+        start = self.head_state()
+        self._task.reset(self._ONE, start["head"][None], np.array([start["heading"]]),
+                         [self.np_random])
+        self._path = [start["head"]]
         self._last_obs = self._observation()
         return self._last_obs.copy(), self._info(self.head_state(), solver_failed=False)
 
@@ -263,7 +265,7 @@ class SwimmerEnv(gym.Env):
                                           or self._out_of_bounds(after))
         info = self._info(after, solver_failed=False)
         info["reward_terms"] = terms
-        info["speed"] = float(np.linalg.norm(after["head"] - before["head"])) / self.control_interval
+        info["speed"] = float(planar_norm(after["head"] - before["head"])) / self.control_interval
         return obs.copy(), float(reward), bool(terminated), bool(truncated), info
 
     def _info(self, state: dict, solver_failed: bool) -> dict[str, Any]:
@@ -273,7 +275,9 @@ class SwimmerEnv(gym.Env):
                 "curvature": params.curvature, "solver_failed": solver_failed,
                 # wall time left out: info must be reproducible for a given seed
                 "solver": {k: v for k, v in self._sim.statistics().items()
-                           if k != "wall_time_s"}}
+                           if k != "wall_time_s"},
+                **{k: (float(v[0]) if v.ndim == 1 else v[0])
+                   for k, v in self._task.info(self._ONE, state["head"][None]).items()}}
 
     # -- pickling: the simulation travels as a snapshot (state, pose, step history) ------
     def __getstate__(self):

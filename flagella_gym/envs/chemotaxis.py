@@ -47,11 +47,102 @@ import numpy as np
 
 from ..parameters import check_range
 from .base import SwimmerEnv
-from .fields import Field, GaussianBlob, LinearGradient, PointSource
+from .fields import (Field, GaussianBlob, LinearGradient, PointSource, gaussian_concentration,
+                     linear_concentration, point_source_concentration)
+from .task import planar_norm
 
-__all__ = ["ChemotaxisEnv", "FIELD_KINDS"]
+__all__ = ["ChemotaxisEnv", "ChemotaxisTask", "FIELD_KINDS"]
 
 FIELD_KINDS = ("point", "gaussian", "linear")
+
+#: core radius of the point source (L): the source's own size, inside which c = 1
+POINT_CORE = 0.5
+
+
+class ChemotaxisTask:
+    """Chemotaxis-v0's task over N swimmers (:class:`~.task.Task`): one source per swimmer,
+    placed at reset at a random bearing and distance from its head; the field of its kind
+    around it; what its head senses; progress toward it.  Arguments as ChemotaxisEnv's."""
+
+    extra_size = 2
+
+    def __init__(self, n: int, field: str, source_distance: tuple[float, float],
+                 source_radius: float, domain_radius: float, success_bonus: float,
+                 energy_cost: float, sensing_noise: float):
+        self.kind, self.source_distance = field, source_distance
+        self.source_radius, self.domain_radius = source_radius, domain_radius
+        self.success_bonus, self.energy_cost = success_bonus, energy_cost
+        self.sensing_noise = sensing_noise
+        self.source = np.zeros((n, 2))       # L
+        self.start = np.zeros((n, 2))        # head at reset, L
+        self.width = np.ones(n)              # Gaussian width, L
+        self.slope = np.zeros((n, 2))        # linear gradient, 1/L
+        self.sensed = np.ones(n)             # last sensed concentration
+        self.has_sensed = np.zeros(n, bool)  # False until the first observation
+
+    def reset(self, idx, heads, headings, rngs) -> None:
+        # per swimmer, in the single env's order: bearing, then distance
+        draws = np.array([(rng.uniform(-math.pi, math.pi), rng.uniform(*self.source_distance))
+                          for rng in rngs]).reshape(len(idx), 2)
+        bearing, distance = headings + draws[:, 0], draws[:, 1]
+        source = heads + distance[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        self.source[idx], self.start[idx] = source, heads
+        self.width[idx] = distance / 2.0
+        self.slope[idx] = 0.5 / distance[:, None] * (source - heads) / distance[:, None]
+        self.has_sensed[idx] = False   # the first observation has no "before"
+
+    def concentration(self, idx, points: np.ndarray) -> np.ndarray:
+        """True concentration (k,) at points (k, 2) in the fields of swimmers ``idx``."""
+        if self.kind == "point":
+            return point_source_concentration(points, self.source[idx], POINT_CORE)
+        if self.kind == "gaussian":
+            return gaussian_concentration(points, self.source[idx], self.width[idx])
+        return linear_concentration(points, self.slope[idx], self.start[idx])
+
+    def sense(self, c: np.ndarray, rngs) -> np.ndarray:
+        """What heads sense where the concentration is ``c`` (k,): c itself, or with
+        ``sensing_noise`` σ > 0 a receptor count of Berg–Purcell form, relative standard
+        deviation σ/√c (σ: at c = 1): c + σ√c·ξ, ξ ~ N(0, 1) one draw per swimmer from its
+        ``rngs`` entry, floored at 1e-12."""
+        if self.sensing_noise == 0.0:
+            return c
+        xi = np.array([rng.standard_normal() for rng in rngs], float)
+        return np.maximum(c + self.sensing_noise * np.sqrt(c) * xi, 1e-12)
+
+    def extra_obs(self, idx, heads, rngs) -> np.ndarray:
+        """(k, 2): log(c)/5 and 10·Δlog c since the previous observation, c sensed."""
+        c = self.sense(self.concentration(idx, heads), rngs)
+        previous = np.where(self.has_sensed[idx], self.sensed[idx], c)
+        self.sensed[idx], self.has_sensed[idx] = c, True
+        log_c = np.log(np.maximum(c, 1e-12))
+        return np.stack([log_c / 5.0, 10.0 * (log_c - np.log(np.maximum(previous, 1e-12)))], 1)
+
+    def distance(self, idx, heads) -> np.ndarray:
+        return planar_norm(heads - self.source[idx])
+
+    def reward(self, idx, before, after, mu_a, mu_a_base, interval):
+        if self.kind == "linear":
+            progress = (self.concentration(idx, after) - self.concentration(idx, before)) \
+                / planar_norm(self.slope[idx])
+        else:
+            progress = self.distance(idx, before) - self.distance(idx, after)
+        bonus = np.where(self.terminated(idx, after), self.success_bonus, 0.0)
+        energy = -self.energy_cost * mu_a / mu_a_base * interval
+        return progress + bonus + energy, {"progress": progress, "bonus": bonus,
+                                           "energy": energy}
+
+    def terminated(self, idx, heads) -> np.ndarray:
+        if self.kind == "linear":
+            return np.zeros(len(idx), bool)
+        return self.distance(idx, heads) < self.source_radius
+
+    def out_of_bounds(self, idx, heads) -> np.ndarray:
+        return planar_norm(heads - self.start[idx]) > self.domain_radius
+
+    def info(self, idx, heads) -> dict:
+        return {"concentration": self.concentration(idx, heads),
+                "source": self.source[idx].copy(),
+                "distance_to_source": self.distance(idx, heads)}
 
 
 class ChemotaxisEnv(SwimmerEnv):
@@ -73,81 +164,38 @@ class ChemotaxisEnv(SwimmerEnv):
         check_range("energy_cost", energy_cost, low=0.0)
         check_range("sensing_noise", sensing_noise, low=0.0)
         self.sensing_noise = float(sensing_noise)
-        self._c_prev: float | None = None
         self.field_kind, self.source_distance = field, (float(lo), float(hi))
         self.source_radius, self.domain_radius = source_radius, domain_radius
         self.success_bonus, self.energy_cost = success_bonus, energy_cost
-        self.field: Field = PointSource()
-        self.source = np.zeros(2)
         super().__init__(actions=actions, max_time=max_time, max_curvature=max_curvature, **kwargs)
 
-    def _extra_size(self) -> int:
-        return 2
+    def make_task(self, n: int) -> ChemotaxisTask:
+        return ChemotaxisTask(n, self.field_kind, self.source_distance, self.source_radius,
+                              self.domain_radius, self.success_bonus, self.energy_cost,
+                              self.sensing_noise)
+
+    @property
+    def source(self) -> np.ndarray:
+        """The source of this episode (2,), L."""
+        return self._task.source[0].copy()
+
+    @property
+    def field(self) -> Field:
+        """The chemoattractant field of this episode."""
+        t = self._task
+        source = (float(t.source[0, 0]), float(t.source[0, 1]))
+        if self.field_kind == "point":
+            return PointSource(source=source, core=POINT_CORE)
+        if self.field_kind == "gaussian":
+            return GaussianBlob(source=source, width=float(t.width[0]))
+        return LinearGradient(slope=(float(t.slope[0, 0]), float(t.slope[0, 1])),
+                              reference=(float(t.start[0, 0]), float(t.start[0, 1])))
 
     def concentration(self, point: np.ndarray) -> float:
         """Field concentration at ``point`` (2,)."""
-        return float(self.field.concentration(point))
+        return float(self._task.concentration(self._ONE, np.asarray(point, float)[None])[0])
 
     def sense(self, c: float) -> float:
-        """The concentration the head senses where it is ``c``: c itself, or with
-        ``sensing_noise`` σ > 0 a receptor count of Berg–Purcell form, relative standard
-        deviation σ/√c (σ: at c = 1), c + σ√c·ξ with ξ ~ N(0, 1) from the env's
-        ``np_random`` (one draw per observation, so every rung draws alike), floored at
-        1e-12."""
-        if self.sensing_noise == 0.0:
-            return c
-        xi = float(self.np_random.standard_normal())
-        return max(c + self.sensing_noise * math.sqrt(c) * xi, 1e-12)
-
-    def _extra_obs(self) -> list[float]:
-        c = self.sense(self.concentration(self.head_state()["head"]))
-        previous = c if self._c_prev is None else self._c_prev
-        self._c_prev = c  # the next observation's "before": what was sensed
-        c, previous = max(c, 1e-12), max(previous, 1e-12)
-        return [math.log(c) / 5.0, 10.0 * (math.log(c) - math.log(previous))]
-
-    def _on_reset(self) -> None:
-        state = self.head_state()
-        bearing = state["heading"] + float(self.np_random.uniform(-math.pi, math.pi))
-        distance = float(self.np_random.uniform(*self.source_distance))
-        self.source = state["head"] + distance * np.array([math.cos(bearing), math.sin(bearing)])
-        self._start = state["head"].copy()
-        source = (float(self.source[0]), float(self.source[1]))
-        if self.field_kind == "point":
-            self.field = PointSource(source=source, core=0.5)
-        elif self.field_kind == "gaussian":
-            self.field = GaussianBlob(source=source, width=distance / 2.0)
-        else:
-            slope = 0.5 / distance * (self.source - state["head"]) / distance
-            self.field = LinearGradient(slope=(float(slope[0]), float(slope[1])),
-                                        reference=(float(state["head"][0]),
-                                                   float(state["head"][1])))
-        self._c_prev = None   # the first observation has no "before"
-
-    def _distance(self, head: np.ndarray) -> float:
-        return float(np.linalg.norm(head - self.source))
-
-    def _reward(self, before: dict, after: dict) -> tuple[float, dict]:
-        if self.field_kind == "linear":
-            g = np.linalg.norm(self.field.slope)
-            progress = (self.concentration(after["head"]) - self.concentration(before["head"])) / g
-        else:
-            progress = self._distance(before["head"]) - self._distance(after["head"])
-        bonus = self.success_bonus if self._terminated(after) else 0.0
-        energy = -self.energy_cost * self._sim.params.mu_a / self.base_params.mu_a \
-            * self.control_interval
-        return progress + bonus + energy, {"progress": progress, "bonus": bonus,
-                                           "energy": energy}
-
-    def _terminated(self, after: dict) -> bool:
-        return self.field_kind != "linear" and self._distance(after["head"]) < self.source_radius
-
-    def _out_of_bounds(self, after: dict) -> bool:
-        return float(np.linalg.norm(after["head"] - self._start)) > self.domain_radius
-
-    def _info(self, state: dict, solver_failed: bool) -> dict:
-        info = super()._info(state, solver_failed)
-        info["concentration"] = self.concentration(state["head"])
-        info["source"] = self.source.copy()
-        info["distance_to_source"] = self._distance(state["head"])
-        return info
+        """The concentration the head senses where it is ``c`` (:meth:`ChemotaxisTask.sense`,
+        drawing from this env's ``np_random``)."""
+        return float(self._task.sense(np.array([c], float), [self.np_random])[0])

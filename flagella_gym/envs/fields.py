@@ -19,11 +19,34 @@ import numpy as np
 from ..parameters import check_range
 
 __all__ = ["Field", "PointSource", "GaussianBlob", "LinearGradient", "LOG_C_LIMITS",
-           "FIELD_CMAP"]
+           "FIELD_CMAP", "point_source_concentration", "gaussian_concentration",
+           "linear_concentration"]
 
 #: Colour scale every picture of a field uses: log10 c from 10⁻² to 1, matplotlib "Purples".
 LOG_C_LIMITS = (-2.0, 0.0)
 FIELD_CMAP = "Purples"
+
+
+def point_source_concentration(points: np.ndarray, source, core) -> np.ndarray:
+    """c = core / max(|x − source|, core) at points (..., 2); ``source`` (..., 2) and ``core``
+    (...) broadcast against them (one field per swimmer in a vector env)."""
+    d = np.asarray(points, float) - source
+    r = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+    return core / np.maximum(r, core)
+
+
+def gaussian_concentration(points: np.ndarray, source, width) -> np.ndarray:
+    """c = exp(−|x − source|² / (2 width²)) at points (..., 2) (parameters broadcast)."""
+    d = np.asarray(points, float) - source
+    return np.exp(-(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) / (2.0 * width ** 2))
+
+
+def linear_concentration(points: np.ndarray, slope, reference) -> np.ndarray:
+    """c = max(0, 1 + slope·(x − reference)) at points (..., 2); ``slope``, ``reference``
+    (..., 2) broadcast."""
+    d = np.asarray(points, float) - reference
+    g = np.asarray(slope, float)
+    return np.maximum(0.0, 1.0 + (d[..., 0] * g[..., 0] + d[..., 1] * g[..., 1]))
 
 
 class Field:
@@ -55,8 +78,7 @@ class PointSource(Field):
         check_range("core", self.core, low=0.0, low_open=True)
 
     def concentration(self, points: np.ndarray) -> np.ndarray:
-        r = np.linalg.norm(np.asarray(points, float) - self.source, axis=-1)
-        return self.core / np.maximum(r, self.core)
+        return point_source_concentration(points, self.source, self.core)
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         d = np.asarray(points, float) - self.source
@@ -77,8 +99,7 @@ class GaussianBlob(Field):
         check_range("width", self.width, low=0.0, low_open=True)
 
     def concentration(self, points: np.ndarray) -> np.ndarray:
-        d = np.asarray(points, float) - self.source
-        return np.exp(-np.sum(d * d, axis=-1) / (2.0 * self.width**2))
+        return gaussian_concentration(points, self.source, self.width)
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         d = np.asarray(points, float) - self.source
@@ -97,8 +118,7 @@ class LinearGradient(Field):
             check_range(f"slope[{k}]", v)
 
     def concentration(self, points: np.ndarray) -> np.ndarray:
-        d = np.asarray(points, float) - self.reference
-        return np.maximum(0.0, 1.0 + d @ np.asarray(self.slope, float))
+        return linear_concentration(points, self.slope, self.reference)
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         positive = self.concentration(points) > 0.0

@@ -33,14 +33,48 @@ target_speed=0.02, energy_cost=0.0, **base_options)`` -- base options in
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..parameters import check_range
 from .base import SwimmerEnv
 
-__all__ = ["SwimEnv"]
+__all__ = ["SwimEnv", "SwimTask"]
+
+
+class SwimTask:
+    """Swim-v0's task over N swimmers (:class:`~.task.Task`): progress along each swimmer's
+    initial heading, or the miss of a target speed; never terminated."""
+
+    extra_size = 0
+
+    def __init__(self, n: int, task: str, target_speed: float, energy_cost: float):
+        self.task, self.target_speed, self.energy_cost = task, target_speed, energy_cost
+        self.direction = np.zeros((n, 2))   # unit vector of each swimmer's initial heading
+
+    def reset(self, idx, heads, headings, rngs) -> None:
+        self.direction[idx] = np.stack([np.cos(headings), np.sin(headings)], axis=1)
+
+    def extra_obs(self, idx, heads, rngs) -> np.ndarray:
+        return np.zeros((len(idx), 0))
+
+    def reward(self, idx, before, after, mu_a, mu_a_base, interval):
+        d, u = after - before, self.direction[idx]
+        progress = d[:, 0] * u[:, 0] + d[:, 1] * u[:, 1]
+        if self.task == "distance":
+            task_term = progress
+        else:
+            task_term = -np.abs(progress / interval - self.target_speed)
+        energy = -self.energy_cost * mu_a / mu_a_base * interval
+        return task_term + energy, {"task": task_term, "energy": energy, "progress": progress}
+
+    def terminated(self, idx, heads) -> np.ndarray:
+        return np.zeros(len(idx), bool)
+
+    def out_of_bounds(self, idx, heads) -> np.ndarray:
+        return np.zeros(len(idx), bool)
+
+    def info(self, idx, heads) -> dict:
+        return {}
 
 
 class SwimEnv(SwimmerEnv):
@@ -55,16 +89,5 @@ class SwimEnv(SwimmerEnv):
         self.task, self.target_speed, self.energy_cost = task, target_speed, energy_cost
         super().__init__(**kwargs)
 
-    def _on_reset(self) -> None:
-        h = self.head_state()["heading"]
-        self._direction = np.array([math.cos(h), math.sin(h)])
-
-    def _reward(self, before: dict, after: dict) -> tuple[float, dict]:
-        progress = float(np.dot(after["head"] - before["head"], self._direction))
-        if self.task == "distance":
-            task_term = progress
-        else:
-            task_term = -abs(progress / self.control_interval - self.target_speed)
-        energy = -self.energy_cost * self._sim.params.mu_a / self.base_params.mu_a \
-            * self.control_interval
-        return task_term + energy, {"task": task_term, "energy": energy, "progress": progress}
+    def make_task(self, n: int) -> SwimTask:
+        return SwimTask(n, self.task, self.target_speed, self.energy_cost)

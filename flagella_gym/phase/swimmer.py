@@ -38,6 +38,7 @@ import numba
 import numpy as np
 
 from ..physics.decoupled import _one
+from ..envs.task import physical_controls  # noqa: F401  (re-exported: the env's action map)
 from .tables import PhaseTables
 
 __all__ = ["PhaseSwimmers", "physical_controls", "shape_velocity_table"]
@@ -501,26 +502,3 @@ def _fields(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
         psi -= math.floor(psi)
         for kk in range(idx.size):
             _interp(table[:, :, :, :, idx[kk], :], psi, ueff[n], shape, out[n, kk])
-
-
-def physical_controls(actions: np.ndarray, names: tuple[str, ...], params,
-                      activity_span: float, viscosity_span: float,
-                      max_curvature: float) -> np.ndarray:
-    """The env's action map, vectorised: actions (N, k) in [-1, 1] named ``names`` (from
-    ``activity``, ``viscosity``, ``asymmetry``) → physical controls (N, 3) = (μa, Sp, C); an
-    action not in ``names`` holds its base value (as SwimmerEnv.physical_params does)."""
-    actions = np.asarray(actions, float)
-    n = actions.shape[0]
-    out = np.empty((n, 3))
-    out[:, 0], out[:, 1], out[:, 2] = params.mu_a, params.sp, params.curvature
-    for j, name in enumerate(names):
-        if name == "activity":
-            out[:, 0] = params.mu_a * activity_span ** actions[:, j]
-        elif name == "viscosity":
-            out[:, 1] = params.sp * viscosity_span ** actions[:, j]
-        elif name == "asymmetry":
-            out[:, 2] = max_curvature * actions[:, j]
-        else:
-            raise ValueError(f"names must be from ('activity', 'viscosity', 'asymmetry'), "
-                             f"got {name!r}")
-    return out
