@@ -92,11 +92,12 @@ def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print
     return out
 
 
-def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 5, seed: int = 0,
+def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 200, seed: int = 0,
                log=print) -> dict:
     """Env steps/s of the phase rung: one env through gym.make, and ``num_envs`` through
-    gym.make_vec (today the batched vector env over single envs; the decoupled rung's steps/s
-    of the same run is the baseline)."""
+    gym.make_vec (the array vector env, :class:`~flagella_gym.phase.vector_env.PhaseVectorEnv`,
+    with next-step autoresets and random actions; the decoupled rung's steps/s of the same run
+    is the baseline)."""
     env = gym.make(ENV_ID, model="phase")
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
@@ -111,9 +112,10 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 5, s
     vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="phase")
     vec.reset(seed=seed)
     vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    batches = rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
     start = time.perf_counter()
-    for _ in range(vector_steps):
-        vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    for a in batches:
+        vec.step(a)
     vector = num_envs * vector_steps / (time.perf_counter() - start)
     vec.close()
     log(f"phase rung: {single:.0f} env steps/s (one env), {vector:.0f} swimmer-steps/s "

@@ -14,6 +14,7 @@ the cores.  Simulations on ``integrator="ida"`` still work, advanced one by one.
 
 from __future__ import annotations
 
+import inspect
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -22,8 +23,10 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import iterate
 
 from ..simulation_batch import advance_all
+from .base import SwimmerEnv
+from .rungs import get_rung
 
-__all__ = ["BatchedSwimmerEnv", "chemotaxis_vector_env", "swim_vector_env"]
+__all__ = ["BatchedSwimmerEnv", "vector_env", "chemotaxis_vector_env", "swim_vector_env"]
 
 
 class BatchedSwimmerEnv(SyncVectorEnv):
@@ -79,11 +82,19 @@ class BatchedSwimmerEnv(SyncVectorEnv):
         return result
 
 
-def chemotaxis_vector_env(num_envs: int = 1, **kwargs: Any) -> BatchedSwimmerEnv:
+def vector_env(env_id: str, num_envs: int = 1, **kwargs: Any):
+    """The vector env of ``env_id`` on the rung ``model`` names (its ``vector_env``: the
+    batched SyncVectorEnv above for the mechanistic rungs, arrays for the phase rung)."""
+    model = kwargs.get("model", inspect.signature(SwimmerEnv).parameters["model"].default)
+    return get_rung(model).vector_env(env_id, num_envs, model=model,
+                                      **{k: v for k, v in kwargs.items() if k != "model"})
+
+
+def chemotaxis_vector_env(num_envs: int = 1, **kwargs: Any):
     """Vector entry point of ``flagella_gym/Chemotaxis-v0``."""
-    return BatchedSwimmerEnv("flagella_gym/Chemotaxis-v0", num_envs, **kwargs)
+    return vector_env("flagella_gym/Chemotaxis-v0", num_envs, **kwargs)
 
 
-def swim_vector_env(num_envs: int = 1, **kwargs: Any) -> BatchedSwimmerEnv:
+def swim_vector_env(num_envs: int = 1, **kwargs: Any):
     """Vector entry point of ``flagella_gym/Swim-v0``."""
-    return BatchedSwimmerEnv("flagella_gym/Swim-v0", num_envs, **kwargs)
+    return vector_env("flagella_gym/Swim-v0", num_envs, **kwargs)

@@ -82,6 +82,10 @@ class Rung(Protocol):
     def restore(self, snapshot: Any) -> Swimmer:
         """The swimmer a :meth:`Swimmer.snapshot` was taken of, continuing identically."""
 
+    def vector_env(self, env_id: str, num_envs: int, **kwargs: Any) -> Any:
+        """``gym.make_vec(env_id, num_envs, model=name, **kwargs)``: a Gymnasium VectorEnv of
+        ``num_envs`` swimmers on this rung, equal to ``SyncVectorEnv`` over single envs."""
+
 
 class MechanisticRung:
     """A registered swimming model (chemoEH, decoupled, ...) integrated as a Simulation from
@@ -101,6 +105,11 @@ class MechanisticRung:
 
     def restore(self, snapshot) -> Simulation:
         return Simulation.restore(snapshot)
+
+    def vector_env(self, env_id: str, num_envs: int, **kwargs: Any):
+        """The batched SyncVectorEnv (:mod:`.batched`): one compiled solver call for all."""
+        from .batched import BatchedSwimmerEnv
+        return BatchedSwimmerEnv(env_id, num_envs, **kwargs)
 
 
 _RUNGS: Registry[Rung] = Registry("model", Rung)

@@ -133,6 +133,11 @@ class PhaseRung:
         swimmer.start(float(phi), np.array([0.0, 0.0, heading]))
         return swimmer
 
+    def vector_env(self, env_id: str, num_envs: int, **kwargs):
+        """All swimmers as arrays (:class:`~.vector_env.PhaseVectorEnv`)."""
+        from .vector_env import PhaseVectorEnv
+        return PhaseVectorEnv(env_id, num_envs, **kwargs)
+
     def restore(self, snapshot: PhaseSnapshot) -> PhaseSwimmer:
         tables = self._tables.get(snapshot.spec.key()) or tables_for(snapshot.spec)
         return PhaseSwimmer.restore(tables, snapshot)

@@ -250,24 +250,53 @@ class PhaseSwimmers:
         self.effective_phase[mask] = u[mask]
         self.t[mask] = 0.0
 
-    def step(self, controls: np.ndarray, dt: float) -> None:
-        """Hold physical ``controls`` (N, 3) = (μa, Sp, C) for ``dt`` τ on every swimmer."""
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")
-        u = self.normalise(controls)
-        nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
-        self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
-                     self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
-        self.t += dt
+    def step(self, controls: np.ndarray, dt: float | np.ndarray,
+             active: np.ndarray | None = None) -> None:
+        """Hold physical ``controls`` (N, 3) = (μa, Sp, C) for ``dt`` τ (a number, or one per
+        swimmer (N,)) on the swimmers where ``active`` (N,) is true (default: all).
 
-    def fields(self, sensor_index: np.ndarray) -> dict[str, np.ndarray]:
-        """γ (rad, head frame), n⁺, n⁻ at nodes ``sensor_index`` (K,), each (N, K)."""
+        Swimmers sharing a step length are stepped together by one compiled call (one call in
+        the usual case of a common dt): a swimmer's result does not depend on the others."""
+        dt = np.broadcast_to(np.asarray(dt, float), (self.n,))
+        active = np.ones(self.n, bool) if active is None else np.asarray(active, bool)
+        if active.shape != (self.n,):
+            raise ValueError(f"active must have shape ({self.n},), got {active.shape}")
+        if not np.all(np.isfinite(dt[active]) & (dt[active] > 0)):
+            raise ValueError(f"dt must be in (0, inf) τ, got {dt[active]!r}")
+        u = self.normalise(controls)
+        for value in np.unique(dt[active]):
+            self._step_group(u, float(value), active & (dt == value))
+
+    def _step_group(self, u: np.ndarray, dt: float, group: np.ndarray) -> None:
+        """Advance the swimmers in ``group`` (N,) bool by ``dt`` τ at normalised controls u."""
+        nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
+        constants = (self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
+        if group.all():
+            self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt,
+                         nsub, *constants)
+            self.t += dt
+            return
+        idx = np.flatnonzero(group)
+        pose, phase = self.pose[idx], self.phase[idx]
+        effective, effective_phase = self.effective[idx], self.effective_phase[idx]
+        self._kernel(pose, phase, effective, effective_phase, u[idx], dt, nsub, *constants)
+        self.pose[idx], self.phase[idx] = pose, phase
+        self.effective[idx], self.effective_phase[idx] = effective, effective_phase
+        self.t[idx] += dt
+
+    def fields(self, sensor_index: np.ndarray,
+               rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """γ (rad, head frame), n⁺, n⁻ at nodes ``sensor_index`` (K,), each (N, K) -- or
+        (k, K) for the swimmers ``rows`` (k,) only."""
         idx = np.asarray(sensor_index, np.int64)
         m = self._fields.shape[-2]
         if idx.ndim != 1 or np.any(idx < 0) or np.any(idx >= m):
             raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
-        out = np.empty((self.n, idx.size, 3))
-        _fields(self.phase, self.effective, idx, self._fields, self._aux, self._shape, out)
+        phase, effective = ((self.phase, self.effective) if rows is None
+                            else (self.phase[rows], self.effective[rows]))
+        out = np.empty((phase.shape[0], idx.size, 3))
+        (_fields_parallel if self.parallel else _fields)(
+            phase, effective, idx, self._fields, self._aux, self._shape, out)
         return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
 
     def velocity(self, controls: np.ndarray) -> np.ndarray:
@@ -491,14 +520,27 @@ def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
         out[n] = v
 
 
-@numba.njit(cache=True)
-def _fields(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
+def _fields_impl(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
     """out (N, K, 3) = (γ, n⁺, n⁻) at nodes idx from table (na, nc, nv, M, m, 3), at the
-    table phase ψ = φ + o(ũ)."""
-    abuf = np.empty(aux.shape[3])
-    for n in range(phase.shape[0]):
+    table phase ψ = φ + o(ũ).  One set of 32 cell × phase weights per swimmer serves all K
+    nodes (each node's sum runs over the weights in the same order as :func:`_interp`)."""
+    M = table.shape[3]
+    for n in numba.prange(phase.shape[0]):
+        abuf = np.empty(aux.shape[3])
         _grid_interp(aux, ueff[n], shape, abuf)
         psi = phase[n] + abuf[0]
         psi -= math.floor(psi)
-        for kk in range(idx.size):
-            _interp(table[:, :, :, :, idx[kk], :], psi, ueff[n], shape, out[n, kk])
+        ia, ic, iv, j0, weights = _cell(ueff[n], psi, shape, M)
+        out[n] = 0.0
+        for c in range(32):
+            w = weights[c]
+            if w == 0.0:
+                continue
+            da, dc, dv = _CORNERS[c // 4]
+            rows = table[ia + da, ic + dc, iv + dv, (j0 + c % 4) % M]
+            for kk in range(idx.size):
+                _accumulate(out[n, kk], w, rows[idx[kk]])
+
+
+_fields = numba.njit(cache=True)(_fields_impl)
+_fields_parallel = numba.njit(cache=True, parallel=True)(_fields_impl)
