@@ -476,10 +476,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", default="runs/chemotaxis-ppo", help="run folder (resumes if present)")
     tr.add_argument("--config", choices=("shipped", "default"), default="shipped",
                     help="start from the shipped policy's configuration (default)")
-    tr.add_argument("--model", choices=("decoupled", "chemoeh"), help="swimmer model")
+    tr.add_argument("--model", choices=("phase", "decoupled", "chemoeh"),
+                    help="swimmer model (the rung trained on)")
     tr.add_argument("--algorithm", choices=("ppo", "sac"))
     tr.add_argument("--timesteps", type=int, help="total env steps")
-    tr.add_argument("--n-envs", type=int, help="SubprocVecEnv workers")
+    tr.add_argument("--n-envs", type=int, help="envs: swimmers of the vector env, or "
+                    "SubprocVecEnv workers (shipped: 64 phase swimmers in one vector env)")
     tr.add_argument("--seed", type=int)
     tr.add_argument("--warm-start", type=int, metavar="EPISODES",
                     help="scripted-controller episodes to clone before PPO (shipped: 20; 0: none)")
@@ -490,7 +492,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=50)
     ev.add_argument("--seed", type=int, default=10_000, help="first seed (held out: training "
                     "uses seeds below 10000)")
-    ev.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
+    ev.add_argument("--model", choices=("phase", "decoupled", "chemoeh"), default="decoupled",
+                    help="the rung to evaluate on (any: a policy runs unchanged on each)")
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
     ev.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ev.add_argument("--plot", help="write a PNG of the comparison")

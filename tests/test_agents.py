@@ -129,3 +129,40 @@ def test_evaluation_results_do_not_depend_on_the_worker_count():
     assert serial == parallel
     assert [o.seed for o in serial["random"]] == [40, 41, 42]
     assert len({o.final_distance for o in serial["random"]}) == 3   # three different episodes
+
+
+def test_vector_env_training_is_reproducible_and_writes_the_rungs(tmp_path):
+    """The shipped recipe's path: swimmers of one phase vector env through SB3VecEnv; the same
+    config trains the same weights twice; config.json names the rung and no warm start."""
+    import dataclasses
+
+    from flagella_gym.agents.training import SHIPPED_CONFIG
+    config = dataclasses.replace(SHIPPED_CONFIG, total_timesteps=512, n_envs=8,
+                                 checkpoint_every=256,
+                                 hyperparams={**SHIPPED_CONFIG.hyperparams, "n_steps": 32,
+                                              "batch_size": 64})
+    weights = []
+    for run in ("a", "b"):
+        path = train(config, str(tmp_path / run), progress=False)
+        model = load_policy(path)
+        assert model.num_timesteps == 512
+        weights.append(np.concatenate([p.detach().numpy().ravel()
+                                       for p in model.policy.parameters()]))
+    assert np.array_equal(weights[0], weights[1])
+    written = json.loads((tmp_path / "a" / "config.json").read_text())
+    assert written["rungs"] == ["phase"] and written["warm_start_episodes"] == 0
+    assert written["vector_env"] is True
+
+
+def test_shipped_policy_was_trained_from_scratch_and_reaches_the_source_on_phase():
+    from flagella_gym.agents.training import SHIPPED_POLICY, policy_config
+    shipped = json.loads(open(SHIPPED_POLICY.replace("model.zip", "config.json")).read())
+    assert shipped["warm_start_episodes"] == 0 and shipped["rungs"] == ["phase"]
+    assert policy_config(SHIPPED_POLICY).env_kwargs["model"] == "phase"
+    env_kwargs = dict(shipped["env_kwargs"])
+    results = compare_policies({"shipped": ("shipped", SHIPPED_POLICY),
+                                "scripted": ("scripted", None)},
+                               CHEMOTAXIS, env_kwargs, episodes=40, seed=30_000, workers=1)
+    policy, scripted = (summarize_outcomes(results[k]) for k in ("shipped", "scripted"))
+    assert policy["success_rate"] >= 0.95 > scripted["success_rate"]
+    assert policy["mean_time"] < 175.0   # the behaviour-cloned predecessor's time to source

@@ -173,3 +173,47 @@ def test_sb3_adapter_follows_the_vector_env_and_trains_ppo():
                 device="cpu")
     model.learn(256)
     assert model.num_timesteps >= 256 and len(model.ep_info_buffer) > 0
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode):
+    from flagella_gym.recording import VectorRecorder
+    from flagella_gym.recording.reading import read_columns, read_scalars
+    n, kw = 8, dict(CHEMOTAXIS, autoreset_mode=mode)
+    plain = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=n, **kw)
+    path = str(tmp_path / "run.rrd")
+    recorded = VectorRecorder(gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=n, **kw),
+                              path, every=3, flush_every=7)
+    assert list(recorded.swimmers) == [0, 3, 6]
+    for got, want in zip(recorded.reset(seed=4), plain.reset(seed=4)):
+        assert_same(got, want)
+    rng = np.random.default_rng(3)
+    heads, returns, episodes = {i: [] for i in (0, 3, 6)}, {i: 0.0 for i in (0, 3, 6)}, {}
+    ends = np.zeros(n, int)
+    for step in range(1, 31):
+        actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        got, want = recorded.step(actions), plain.step(actions)
+        for g, w in zip(got, want):
+            assert_same(g, w)      # recording never changes the run
+        final = got[4].get("final_info")
+        for i in (0, 3, 6):
+            source = final if final is not None and got[4]["_final_info"][i] else got[4]
+            heads[i].append(source["head_position"][i])
+        ends += got[2] | got[3]
+    recorded.close()
+    assert ends[[0, 3, 6]].sum() >= 3
+    cols = read_columns(path)
+    assert {e.split("/")[2] for e in cols if e.startswith("/swimmers/")} == {"0000", "0003",
+                                                                           "0006"}
+    scalars = read_scalars(path)
+    for i in (0, 3, 6):
+        root = f"/swimmers/{i:04d}"
+        # the head at every step (y flipped for rerun), after the reset row
+        logged = np.array([p[0] for p in cols[f"{root}/lab/head"]["Points2D:positions"]])
+        expected = (np.array(heads[i]) * [1.0, -1.0]).astype(np.float32)  # rerun's float32
+        assert len(logged) == 31 and np.array_equal(logged[1:], expected)
+        assert len(cols[f"{root}/lab/swimmer"]["LineStrips2D:strips"]) >= 31 - ends[i]
+        # the episode counter counts the episodes that ended before the last step
+        steps, episode = scalars[f"swimmers/{i:04d}/scalars/episode"]
+        assert episode[-1] == ends[i] - (got[2] | got[3])[i]
+        assert np.all(np.diff(episode) >= 0) and np.array_equal(steps, np.arange(31))

@@ -1,10 +1,13 @@
 """Train stable-baselines3 agents (PPO by default, SAC optional) on the flagella-gym envs.
 
-Environments run in ``SubprocVecEnv`` workers (one process per env, each with one torch/BLAS
-thread: on this class of machine extra threads make PPO several times slower).  A run folder
-holds ``config.json``, ``checkpoints/`` (every ``checkpoint_every`` steps), ``progress.csv``
-(SB3's logger) and ``model.zip`` at the end.  Calling :func:`train` again on the same folder
-resumes from the newest checkpoint and trains only the missing steps.
+With ``vector_env`` the ``n_envs`` swimmers are one ``gym.make_vec`` env in this process,
+through the :class:`~.vec_env.SB3VecEnv` adapter (the phase rung steps them as arrays: the
+shipped policy's recipe); otherwise they run in ``SubprocVecEnv`` workers (one process per env,
+each with one torch/BLAS thread: on this class of machine extra threads make PPO several times
+slower).  A run folder holds ``config.json`` (the config, plus ``rungs``: the rung(s) trained
+on), ``checkpoints/`` (every ``checkpoint_every`` steps), ``progress.csv`` (SB3's logger) and
+``model.zip`` at the end.  Calling :func:`train` again on the same folder resumes from the
+newest checkpoint and trains only the missing steps.
 """
 
 from __future__ import annotations
@@ -39,6 +42,9 @@ class TrainConfig:
     hyperparams: dict[str, Any] = field(default_factory=dict)
     # Episodes of the scripted controller to clone before RL (0: start from scratch).
     warm_start_episodes: int = 0
+    # Step the n_envs swimmers as one ``gym.make_vec`` env in this process (SB3VecEnv) instead
+    # of SubprocVecEnv workers: for rungs whose vector env is arrays (the phase rung).
+    vector_env: bool = False
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -53,17 +59,19 @@ class TrainConfig:
 
 
 # The configuration of the policy shipped in flagella_gym/agents/policies/ (see agents/).
-# One decision per 2 τ (about 0.6 beat): the concentration change over a control interval is
-# then dominated by swimming, not by the head's wobble within the beat.  PPO starts from a
-# behaviour clone of the scripted controller (20 episodes) and fine-tunes with a small
-# learning rate and clip range, so that its first, poorly informed updates cannot undo the
-# warm start.  From scratch, 12k steps left the mean return at −1 (scripted: +8.5).
+# Trained from scratch (no behaviour cloning) on the phase rung: 64 swimmers stepped as one
+# array vector env in this process (SB3VecEnv), 4M steps, ~5 min here (PPO's own updates set
+# the pace: ~14k steps/s).  One decision per 2 τ (about 0.6 beat): the concentration change
+# over a control interval is then dominated by swimming, not by the head's wobble within the
+# beat.  The policy runs unchanged on the decoupled and chemoEH rungs (README: its success on
+# each).
 SHIPPED_CONFIG = TrainConfig(
-    env_kwargs={"model": "decoupled", "control_interval": 2.0},
-    total_timesteps=30_000, n_envs=2, seed=0, checkpoint_every=2_048, warm_start_episodes=20,
-    hyperparams={"n_steps": 256, "batch_size": 64, "n_epochs": 5, "learning_rate": 1e-4,
-                 "clip_range": 0.1, "gamma": 0.98, "gae_lambda": 0.95, "ent_coef": 0.0,
-                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}})
+    env_kwargs={"model": "phase", "control_interval": 2.0},
+    total_timesteps=4_000_000, n_envs=64, seed=0, checkpoint_every=100_000,
+    warm_start_episodes=0, vector_env=True,
+    hyperparams={"n_steps": 128, "batch_size": 1024, "n_epochs": 5, "learning_rate": 3e-4,
+                 "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0, "clip_range": 0.2,
+                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.5}})
 
 
 def _single_thread() -> None:
@@ -81,6 +89,21 @@ def _env_factory(config: TrainConfig, rank: int) -> Callable:
         env.reset(seed=config.seed + 1000 * rank)
         return env
     return make
+
+
+def _make_venv(config: TrainConfig):
+    """The training envs: one vector env through the SB3 adapter, or one worker per env."""
+    if config.vector_env:
+        import gymnasium as gym
+        from gymnasium.vector import AutoresetMode
+
+        import flagella_gym  # noqa: F401  (registers the ids)
+        from .vec_env import SB3VecEnv
+        return SB3VecEnv(gym.make_vec(config.env_id, num_envs=config.n_envs,
+                                      autoreset_mode=AutoresetMode.SAME_STEP,
+                                      **config.env_kwargs))
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+    return SubprocVecEnv([_env_factory(config, i) for i in range(config.n_envs)])
 
 
 def _latest_checkpoint(folder: str) -> tuple[str, int] | None:
@@ -103,7 +126,7 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor
+    from stable_baselines3.common.vec_env import VecMonitor
 
     from .progress import TqdmCallback
     os.makedirs(folder, exist_ok=True)
@@ -112,7 +135,7 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
     if os.path.exists(final):
         log(f"{final} exists: training already finished")
         return final
-    venv = VecMonitor(SubprocVecEnv([_env_factory(config, i) for i in range(config.n_envs)]))
+    venv = VecMonitor(_make_venv(config))
     venv.seed(config.seed)
     cls = PPO if config.algorithm == "ppo" else SAC
     latest = _latest_checkpoint(folder)
@@ -158,6 +181,7 @@ def _warm_start(model, config: TrainConfig, log: Callable[[str], None]) -> None:
 def _write_config(config: TrainConfig, folder: str) -> None:
     path = os.path.join(folder, "config.json")
     data = asdict(config)
+    data["rungs"] = [config.env_kwargs.get("model", "chemoeh")]   # the rung(s) trained on
     if os.path.exists(path):
         with open(path) as f:
             previous = json.load(f)
@@ -176,7 +200,9 @@ def policy_config(model_path: str) -> TrainConfig | None:
     if not os.path.exists(path):
         return None
     with open(path) as f:
-        return TrainConfig(**json.load(f))
+        data = json.load(f)
+    data.pop("rungs", None)   # written for readers; it follows from env_kwargs
+    return TrainConfig(**data)
 
 
 def load_policy(path: str):

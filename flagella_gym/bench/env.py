@@ -12,8 +12,10 @@ the batched vector env against ``SyncVectorEnv``.
    i.e. the per-swimmer throughput ratio; the observations are checked to be identical.
 3. The phase rung (``model="phase"``): ``phase_steps_per_s`` for one env through ``gym.make``
    (random actions, so every step changes the controls), ``phase_vector_steps_per_s`` for
-   1024 envs through ``gym.make_vec``, and ``phase_over_decoupled`` against step 1's
-   decoupled env.
+   1024 envs through ``gym.make_vec`` (the array vector env), ``phase_over_decoupled``
+   against step 1's decoupled env, and ``recorder_speed_ratio``: the same vector env's speed
+   with a :class:`~flagella_gym.recording.VectorRecorder` on every 64th swimmer over its speed
+   without (target ≥ 0.9), timed interleaved.
 4. Bang-bang actions on the decoupled env at the default spans and at the widest documented
    ones: ``default_activity_steps_per_s``, ``wide_activity_steps_per_s`` and the solver
    failures of each (issue 15's targets: a ratio ≥ 1/3, failures ≤ 0.1 %).
@@ -21,11 +23,14 @@ the batched vector env against ``SyncVectorEnv``.
 
 from __future__ import annotations
 
+import os
+import tempfile
 import time
 
 import gymnasium as gym
 import numpy as np
 
+from ..recording import VectorRecorder
 from ..simulation import Simulation
 
 ENV_ID = "flagella_gym/Chemotaxis-v0"
@@ -113,15 +118,33 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 200,
     vec.reset(seed=seed)
     vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
     batches = rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
-    start = time.perf_counter()
-    for a in batches:
-        vec.step(a)
-    vector = num_envs * vector_steps / (time.perf_counter() - start)
+    with tempfile.TemporaryDirectory() as folder:
+        recorded = VectorRecorder(gym.make_vec(ENV_ID, num_envs=num_envs, model="phase"),
+                                  os.path.join(folder, "bench.rrd"), every=64)
+        recorded.reset(seed=seed)
+        recorded.step(batches[0])
+        plain_s, recorded_s = 0.0, 0.0
+        for part in np.array_split(batches, 4):   # interleaved: both see the same load
+            start = time.perf_counter()
+            for a in part:
+                vec.step(a)
+            plain_s += time.perf_counter() - start
+            start = time.perf_counter()
+            for a in part:
+                recorded.step(a)
+            recorded_s += time.perf_counter() - start
+        start = time.perf_counter()
+        recorded.close()                          # the last flush counts
+        recorded_s += time.perf_counter() - start
+    vector = num_envs * vector_steps / plain_s
     vec.close()
     log(f"phase rung: {single:.0f} env steps/s (one env), {vector:.0f} swimmer-steps/s "
-        f"({num_envs} envs through make_vec)")
+        f"({num_envs} envs through make_vec); recording every 64th swimmer: "
+        f"{plain_s / recorded_s:.3f} of that speed")
     return {"phase_steps_per_s": single, "phase_vector_steps_per_s": vector,
-            "phase_vector_envs": num_envs}
+            "phase_vector_envs": num_envs,
+            "phase_vector_recorded_steps_per_s": num_envs * vector_steps / recorded_s,
+            "recorder_speed_ratio": plain_s / recorded_s}
 
 
 #: The widest activity span the envs document (issue 15: at least 3), with max_curvature 1.5.

@@ -21,7 +21,7 @@ from ..simulation import SolverOptions
 from .swimmer import PhaseSwimmers
 from .tables import PhaseTables, TableSpec, tables_for
 
-__all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot"]
+__all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot", "centreline"]
 
 
 @dataclass(frozen=True)
@@ -35,14 +35,14 @@ class PhaseSnapshot:
     steps: int
 
 
-def _centreline(gamma: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Head-frame centreline (x, y) (m,) of tangent angles γ (m,) on nodes h apart: the
+def centreline(gamma: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Head-frame centreline (x, y) (..., m) of tangent angles γ (..., m) on nodes h apart: the
     trapezoid rule of :func:`~flagella_gym.results.head_frame_centreline`, without scipy's
     per-call overhead (this runs on every step of the fast rung)."""
     c, s = np.cos(gamma), np.sin(gamma)
     x, y = np.zeros_like(gamma), np.zeros_like(gamma)
-    np.cumsum(0.5 * h * (c[1:] + c[:-1]), out=x[1:])
-    np.cumsum(0.5 * h * (s[1:] + s[:-1]), out=y[1:])
+    np.cumsum(0.5 * h * (c[..., 1:] + c[..., :-1]), axis=-1, out=x[..., 1:])
+    np.cumsum(0.5 * h * (s[..., 1:] + s[..., :-1]), axis=-1, out=y[..., 1:])
     return x, y
 
 
@@ -84,7 +84,7 @@ class PhaseSwimmer:
     def fields(self) -> dict[str, np.ndarray]:
         """γ (head frame), n⁺, n⁻ and the lab centreline x, y (m,) of the current beat."""
         f = {k: v[0] for k, v in self._model.fields(self._nodes).items()}
-        f["x"], f["y"] = _centreline(f["gamma"], self._s[1] - self._s[0])
+        f["x"], f["y"] = centreline(f["gamma"], self._s[1] - self._s[0])
         lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
         return {k: np.asarray(v)[0] for k, v in lab.items()}
 

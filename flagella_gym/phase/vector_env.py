@@ -32,6 +32,8 @@ from gymnasium.vector.utils import batch_space
 
 from ..envs.rungs import START_PHASES, get_rung
 from ..envs.task import head_of, physical_controls, planar_norm
+from ..models.bodies import rigid_to_lab
+from .rung import centreline
 from .swimmer import PhaseSwimmers
 
 __all__ = ["PhaseVectorEnv"]
@@ -169,6 +171,17 @@ class PhaseVectorEnv(VectorEnv):
 
     def _reset_infos(self, idx: np.ndarray) -> dict:
         return _spread(self._info(idx), idx, self.num_envs)
+
+    def swimmer_fields(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        """The state along the flagella of swimmers ``rows`` (k,), each (k, m): ``s``
+        (m,), lab centreline ``x``, ``y`` (L), ``gamma`` (rad, head frame), ``n_plus``,
+        ``n_minus`` -- as each single env's ``swimmer_fields`` (for recorders)."""
+        rows = np.asarray(rows, np.int64)
+        s = self.template._s
+        f = self.swimmers.fields(np.arange(s.size), rows=rows)
+        f["x"], f["y"] = centreline(f["gamma"], s[1] - s[0])
+        lab = rigid_to_lab(dict(f), self.swimmers.pose[rows])
+        return {"s": s, **{k: lab[k] for k in ("x", "y", "gamma", "n_plus", "n_minus")}}
 
     # -- Gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None,
