@@ -188,8 +188,8 @@ def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode
     for got, want in zip(recorded.reset(seed=4), plain.reset(seed=4)):
         assert_same(got, want)
     rng = np.random.default_rng(3)
-    heads, returns, episodes = {i: [] for i in (0, 3, 6)}, {i: 0.0 for i in (0, 3, 6)}, {}
-    ends = np.zeros(n, int)
+    heads, returns = {i: [] for i in (0, 3, 6)}, np.zeros(n)
+    ends, restart = np.zeros(n, int), np.zeros(n, bool)
     for step in range(1, 31):
         actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
         got, want = recorded.step(actions), plain.step(actions)
@@ -199,7 +199,9 @@ def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode
         for i in (0, 3, 6):
             source = final if final is not None and got[4]["_final_info"][i] else got[4]
             heads[i].append(source["head_position"][i])
-        ends += got[2] | got[3]
+        returns = np.where(restart, 0.0, returns) + got[1]
+        restart = got[2] | got[3]
+        ends += restart
     recorded.close()
     assert ends[[0, 3, 6]].sum() >= 3
     cols = read_columns(path)
@@ -217,3 +219,6 @@ def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode
         steps, episode = scalars[f"swimmers/{i:04d}/scalars/episode"]
         assert episode[-1] == ends[i] - (got[2] | got[3])[i]
         assert np.all(np.diff(episode) >= 0) and np.array_equal(steps, np.arange(31))
+        # the return of the episode in progress (float64 scalars)
+        assert scalars[f"swimmers/{i:04d}/scalars/return"][1][-1] == pytest.approx(
+            returns[i], abs=1e-12)

@@ -98,8 +98,7 @@ class VectorRecorder(gym.vector.VectorWrapper):
         else:
             starting = self._prev_done[self.swimmers] & (mode == gym.vector.AutoresetMode.NEXT_STEP)
             self._new_episodes(starting)
-            self._record(info, np.where(self._prev_done, 0.0, rewards),
-                         np.ones(self.swimmers.size, bool))
+            self._record(info, rewards, np.ones(self.swimmers.size, bool))
         self._prev_done = done.copy()
         if self._pending >= self.flush_every:
             self.flush()
