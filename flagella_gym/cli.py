@@ -1,5 +1,5 @@
 """Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
-evaluate | bench | phase-tables``.
+evaluate | bench | phase-tables | wellposedness``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -361,6 +361,38 @@ def _cmd_bench_phase(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_wellposedness(args: argparse.Namespace) -> int:
+    import json as _json
+
+    from .analysis.wellposedness import build_map, plot_map
+    data = build_map(args.store, models=tuple(args.models), workers=args.workers,
+                     log=(lambda *_: None) if args.json else print)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
+        _json.dump(data, f, indent=1)
+    if args.plot:
+        plot_map(data, args.plot)
+    _emit({"out": os.path.abspath(args.out), "plot": args.plot,
+           "failures": {m: sum(c["failures"] for c in data["stress"][m]) for m in data["stress"]},
+           "constant_failed": {m: sum(r["status"] != "completed" for r in rows)
+                               for m, rows in data["constant"].items()}})
+    return 0
+
+
+def _add_wellposedness_parser(sub) -> None:
+    w = sub.add_parser("wellposedness", help="map where the mechanistic models are well posed "
+                       "and affordable over the env controls (sweep + bang-bang stress)")
+    w.add_argument("--store", required=True, help="folder for the sweeps and stress cases "
+                   "(a rerun resumes)")
+    w.add_argument("--out", default="wellposedness.json", help="the map's JSON")
+    w.add_argument("--plot", help="PNG of the constant-control map")
+    w.add_argument("--models", nargs="+", choices=("decoupled", "chemoeh"),
+                   default=["decoupled", "chemoeh"])
+    w.add_argument("--workers", type=int, default=1, help="sweep workers")
+    w.add_argument("--json", action="store_true", help="print only the JSON summary")
+    w.set_defaults(func=_cmd_wellposedness)
+
+
 def _add_phase_parsers(sub, bench_kinds) -> None:
     """``phase-tables`` and ``bench fidelity`` / ``bench phase`` (kept apart from the rest)."""
     from .phase.tables import TableSpec
@@ -506,6 +538,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=10_000)
     demo.set_defaults(func=_cmd_demo)
     _add_phase_parsers(sub, bench_kinds)
+    _add_wellposedness_parser(sub)
     return parser
 
 

@@ -1,0 +1,195 @@
+"""Where the mechanistic swimmers are well posed and affordable over the envs' controls.
+
+Two measurements, both made with the package's own machinery and written to one JSON map
+(``flagella-gym wellposedness``; shipped as ``flagella_gym/data/wellposedness.json``, drawn in
+``docs/wellposedness.png``):
+
+1. **Constant controls** -- a sweep (:mod:`flagella_gym.sweeps`: Dask, resumable) over μa
+   (multiples of the base value, :data:`ACTIVITY_FACTORS`), static curvature C ≥ 0
+   (:data:`CURVATURES`; −C is the mirror image) and Sp (:data:`SP_FACTORS`, chemoEH only: the
+   decoupled beat does not depend on Sp) from the default initial state for
+   :data:`CONSTANT_T_END` τ at the env's resolution: status and failure reason, cost (worker
+   wall time per τ), and whether a beat exists (tip amplitude over the run's second half above
+   :data:`BEAT_AMPLITUDE` rad).
+2. **Switching** -- what an env does under random extreme (bang-bang) actions of all three
+   kinds at given spans and control interval, for :data:`STRESS_TAU` τ of simulated time
+   (:func:`stress_case`): the fraction of steps that end in a solver failure, and steps/s.
+
+Base parameters: the envs' default (bull sperm, Sp = 1).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["ACTIVITY_FACTORS", "CURVATURES", "SP_FACTORS", "constant_spec", "constant_map",
+           "stress_case", "STRESS_SPANS", "STRESS_INTERVALS", "build_map", "plot_map"]
+
+#: μa / μa_base of the constant-control grid (activity spans up to 4)
+ACTIVITY_FACTORS = (0.25, 1 / 3, 0.5, 1.0, 2.0, 3.0, 4.0)
+#: static curvature C of the grid (the envs' max_curvature up to 2)
+CURVATURES = (0.0, 0.5, 1.0, 1.5, 2.0)
+#: Sp / Sp_base of the chemoEH grid (viscosity spans up to 2)
+SP_FACTORS = (0.5, 1.0, 2.0)
+CONSTANT_T_END = 30.0
+#: a run beats if the tip's tangent angle swings by more than this (rad) in its second half
+BEAT_AMPLITUDE = 0.05
+#: (activity_span, viscosity_span, max_curvature) of the switching tests: the default, the
+#: documented maxima and beyond
+STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5), (4.0, 2.0, 2.0))
+STRESS_INTERVALS = (0.05, 0.5, 5.0)
+STRESS_TAU = 50.0
+
+
+def _base():
+    from ..envs.base import default_params
+    return default_params()
+
+
+def constant_spec(model: str):
+    """The constant-control sweep of ``model`` (a :class:`~flagella_gym.sweeps.SweepSpec`)."""
+    from ..sweeps.spec import SweepSpec
+    base = _base()
+    grid = {"mu": (base.mu,), "mu_a": tuple(base.mu_a * f for f in ACTIVITY_FACTORS),
+            "eta": (base.eta,), "zeta": (base.zeta,), "curvature": CURVATURES,
+            "sp": (tuple(base.sp * f for f in SP_FACTORS) if model == "chemoeh"
+                   else (base.sp,))}
+    fixed = {k: getattr(base, k) for k in ("f_star", "lam", "head_major", "head_minor",
+                                           "flagellum_radius")}
+    return SweepSpec(model, CONSTANT_T_END, grid, fixed=fixed, points=51, save_every=0.05)
+
+
+def constant_map(model: str, store: str, workers: int = 1,
+                 log: Callable[[str], None] = print) -> list[dict]:
+    """Run (or resume) the constant-control sweep of ``model`` into ``store``; one row per
+    grid point: mu_a, curvature, sp, status, failure_reason, t_reached (τ), cost_s_per_tau,
+    beats, tip_amplitude (rad), beat_frequency (1/τ)."""
+    from ..sweeps.dask_driver import run_sweep
+    from ..sweeps.store import SweepStore
+    run_sweep(constant_spec(model), store, workers=workers, progress=False, log=log)
+    rows = []
+    for r in SweepStore(store).records():
+        m = r.get("measures") or {}
+        amplitude = m.get("tip_amplitude")
+        amplitude = float(amplitude) if amplitude is not None else math.nan
+        reached = float(r.get("t_reached") or 0.0)
+        rows.append({"mu_a": r["mu_a"], "curvature": r["curvature"], "sp": r["sp"],
+                     "status": r["status"], "failure_reason": r.get("failure_reason", ""),
+                     "t_reached": reached,
+                     "cost_s_per_tau": r["wall_time_s"] / reached if reached else math.inf,
+                     "beats": bool(math.isfinite(amplitude) and amplitude > BEAT_AMPLITUDE),
+                     "tip_amplitude": amplitude,
+                     "beat_frequency": m.get("beat_frequency")})
+    return sorted(rows, key=lambda row: (row["sp"], row["curvature"], row["mu_a"]))
+
+
+def stress_case(model: str, spans: tuple[float, float, float], interval: float,
+                seed: int = 0, tau: float = STRESS_TAU) -> dict:
+    """Random extreme actions (each of activity, viscosity, asymmetry at ±1, redrawn every
+    step) on Chemotaxis-v0 of ``model`` at ``spans`` = (activity_span, viscosity_span,
+    max_curvature), ``interval`` τ per step, for ``tau`` τ; episodes restart when they end
+    (a failure ends one).  Returns steps, failures, failure_rate, steps_per_s and the
+    reasons seen."""
+    import gymnasium as gym
+    activity_span, viscosity_span, max_curvature = spans
+    env = gym.make("flagella_gym/Chemotaxis-v0", model=model, control_interval=interval,
+                   actions=("activity", "viscosity", "asymmetry"), max_time=1e6,
+                   domain_radius=1e6, activity_span=activity_span,
+                   viscosity_span=viscosity_span, max_curvature=max_curvature)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    steps = max(1, round(tau / interval))
+    failures, reasons = 0, set()
+    start = time.perf_counter()
+    for a in rng.choice([-1.0, 1.0], size=(steps, 3)):
+        obs, _, terminated, truncated, info = env.step(a.astype(np.float32))
+        if not np.all(np.isfinite(obs)) or not env.observation_space.contains(obs):
+            raise AssertionError(f"observation outside the space at {model} {spans}")
+        if info["solver_failed"]:
+            failures += 1
+            reasons.add(info.get("failure_reason", "")[:80])
+        if terminated or truncated:
+            env.reset()
+    wall = time.perf_counter() - start
+    return {"model": model, "activity_span": activity_span, "viscosity_span": viscosity_span,
+            "max_curvature": max_curvature, "interval": interval, "steps": steps,
+            "failures": failures, "failure_rate": failures / steps, "steps_per_s": steps / wall,
+            "reasons": sorted(reasons)}
+
+
+def _stress_all(folder: str, models: tuple[str, ...], log: Callable[[str], None]) -> list[dict]:
+    """Every stress case, one JSON file each in ``folder`` (a rerun skips finished ones)."""
+    os.makedirs(folder, exist_ok=True)
+    out = []
+    for model in models:
+        for spans in STRESS_SPANS:
+            for interval in STRESS_INTERVALS:
+                name = f"{model}-{spans[0]:g}-{spans[1]:g}-{spans[2]:g}-{interval:g}.json"
+                path = os.path.join(folder, name)
+                if not os.path.exists(path):
+                    case = stress_case(model, spans, interval)
+                    tmp = path + ".tmp"
+                    with open(tmp, "w") as f:
+                        json.dump(case, f)
+                    os.replace(tmp, path)
+                with open(path) as f:
+                    case = json.load(f)
+                log(f"{model} spans {spans} interval {interval:g}: {case['failures']}/"
+                    f"{case['steps']} failures, {case['steps_per_s']:.1f} steps/s")
+                out.append(case)
+    return out
+
+
+def build_map(store: str, models: tuple[str, ...] = ("decoupled", "chemoeh"),
+              workers: int = 1, log: Callable[[str], None] = print) -> dict:
+    """Both measurements for ``models`` under ``store`` (resumable): the map's JSON data."""
+    base = _base()
+    out = {"base": {"mu_a": base.mu_a, "sp": base.sp, "preset": "bull-sperm"},
+           "constant_t_end": CONSTANT_T_END, "beat_amplitude": BEAT_AMPLITUDE,
+           "stress_tau": STRESS_TAU, "constant": {}, "stress": {}}
+    for model in models:
+        out["constant"][model] = constant_map(model, os.path.join(store, model), workers, log)
+    stress = _stress_all(os.path.join(store, "stress"), models, log)
+    for model in models:
+        out["stress"][model] = [c for c in stress if c["model"] == model]
+    return out
+
+
+def plot_map(data: dict, path: str) -> None:
+    """One panel per model (and Sp): cost per τ over (μa, C), failures crossed, no beat
+    hatched; write ``path`` (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    panels = [(m, sp) for m, rows in data["constant"].items()
+              for sp in sorted({r["sp"] for r in rows})]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4), squeeze=False)
+    base = data["base"]["mu_a"]
+    for ax, (model, sp) in zip(axes[0], panels):
+        rows = [r for r in data["constant"][model] if r["sp"] == sp]
+        mus = sorted({r["mu_a"] for r in rows})
+        cs = sorted({r["curvature"] for r in rows})
+        cost = np.full((len(cs), len(mus)), np.nan)
+        for r in rows:
+            cost[cs.index(r["curvature"]), mus.index(r["mu_a"])] = r["cost_s_per_tau"]
+        mesh = ax.imshow(np.log10(np.clip(cost, 1e-4, None)), origin="lower", cmap="viridis",
+                         aspect="auto", vmin=-2.5, vmax=0.5)
+        for r in rows:
+            x, y = mus.index(r["mu_a"]), cs.index(r["curvature"])
+            if r["status"] != "completed":
+                ax.plot(x, y, "rx", markersize=12, markeredgewidth=2)
+            elif not r["beats"]:
+                ax.plot(x, y, "wo", markersize=6, markerfacecolor="none")
+        ax.set_xticks(range(len(mus)), [f"{m / base:.2g}" for m in mus])
+        ax.set_yticks(range(len(cs)), [f"{c:g}" for c in cs])
+        ax.set(xlabel="μa / μa,base", ylabel="C", title=f"{model}, Sp = {sp:g}")
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="log10 worker s per τ")
+    fig.suptitle("constant controls: cost; × solver failure, ○ no beat", fontsize=9)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
