@@ -46,8 +46,6 @@ __all__ = ["PhaseSwimmers", "physical_controls", "shape_velocity_table"]
 #: viscosity) and of the one that sets the phase speed dφ/dt = 1/T(ũ_φ): the table spec's
 #: (TableSpec.relaxation, .phase_relaxation), used unless given
 CONTROL_NAMES = ("mu_a", "sp", "curvature")
-#: relaxation time τ_A (τ) of the beat amplitude towards the target cycle's
-AMPLITUDE_RELAXATION = 0.5
 
 
 def shape_velocity_table(tables: PhaseTables) -> np.ndarray:
@@ -106,21 +104,18 @@ def _derived(tables: PhaseTables, gain: float) -> dict[str, np.ndarray]:
     hit = _DERIVED.get(key)
     if hit is not None and hit[0]() is tables:
         return hit[1]
-    from .amplitude import amplitude_velocity_table
-    coef = amplitude_velocity_table(tables)            # (na, nc, nv, M, D + 1, 15)
-    coef[..., 3:] *= gain                              # the shape-change terms W_r, W_k
-    # the tables keep harmonics up to M/2 (the velocity has a few % near there), which a
-    # cubic on M samples would misrepresent: resample the band-limited series finer.
-    vel = coef.reshape(coef.shape[:4] + (-1,))
+    w = gain * shape_velocity_table(tables) if gain else np.zeros(
+        tables.velocity.shape[:4] + (3, 3))
+    # one block of 12 numbers per (grid point, phase): V_cycle (3) then W (3 × 3).  The
+    # tables keep harmonics up to M/2 (the velocity has a few % near there), which a cubic
+    # on M samples would misrepresent: resample the band-limited series finer.
+    vel = np.concatenate([tables.velocity, w.reshape(w.shape[:4] + (9,))], axis=-1)
     fields = np.stack([tables.gamma, tables.n_plus, tables.n_minus], axis=-1)
     out = {"vel": np.ascontiguousarray(_upsample(vel, _OVERSAMPLE_VELOCITY)),
-           # per grid point: isochron offset o, its gradient over (a, c, v), frequency 1/T,
-           # beat amplitude and its activity derivative
+           # per grid point: isochron offset o, its gradient over (a, c, v), frequency 1/T
            "aux": np.ascontiguousarray(_aux_table(tables)),
            "fields": np.ascontiguousarray(_upsample(fields.astype(np.float64),
-                                                    _OVERSAMPLE_FIELDS)),
-           # per grid point: the fields' mean over the period (m, 3), about which r scales
-           "mean": np.ascontiguousarray(fields.astype(np.float64).mean(axis=3))}
+                                                    _OVERSAMPLE_FIELDS))}
     for k in list(_DERIVED):   # forget tables that are gone
         if _DERIVED[k][0]() is None:
             del _DERIVED[k]
@@ -129,22 +124,15 @@ def _derived(tables: PhaseTables, gain: float) -> dict[str, np.ndarray]:
 
 
 def _aux_table(tables: PhaseTables) -> np.ndarray:
-    """(na, nc, nv, 7): isochron offset o (periods), ∂o/∂(a, c, v), frequency 1/T (1/τ), beat
-    amplitude Ā (rad RMS, :func:`~flagella_gym.phase.amplitude.beat_amplitude`), ∂Ā/∂a."""
-    from .amplitude import beat_amplitude
+    """(na, nc, nv, 5): isochron offset o (periods), ∂o/∂(a, c, v), frequency 1/T (1/τ)."""
     o = (np.zeros(tables.period.shape) if tables.isochron_offset is None
          else tables.isochron_offset.astype(np.float64))
-    out = np.zeros(o.shape + (7,))
+    out = np.zeros(o.shape + (5,))
     out[..., 0] = o
-    axes = tables.spec.axes()
-    for k, axis in enumerate(axes):
+    for k, axis in enumerate(tables.spec.axes()):
         if axis.size > 1:
             out[..., 1 + k] = np.gradient(o, axis[1] - axis[0], axis=k)
     out[..., 4] = 1.0 / tables.period
-    amp = beat_amplitude(tables)
-    out[..., 5] = amp
-    if axes[0].size > 1:
-        out[..., 6] = np.gradient(amp, axes[0][1] - axes[0][0], axis=0)
     return out
 
 
@@ -173,7 +161,6 @@ class PhaseSwimmers:
     def __init__(self, tables: PhaseTables, n: int, *,
                  relaxation: tuple[float, float, float] | None = None,
                  phase_relaxation: tuple[float, float, float] | None = None,
-                 amplitude_relaxation: float | None = None,
                  substep: float = 0.05, shape_velocity: float = 1.0, parallel: bool = False):
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
@@ -182,11 +169,6 @@ class PhaseSwimmers:
                             else relaxation)
         phase_relaxation = _times("phase_relaxation", tables.spec.phase_relaxation
                                   if phase_relaxation is None else phase_relaxation)
-        amplitude_relaxation = float(AMPLITUDE_RELAXATION if amplitude_relaxation is None
-                                     else amplitude_relaxation)
-        if not (math.isfinite(amplitude_relaxation) and amplitude_relaxation > 0):
-            raise ValueError(f"amplitude_relaxation must be a time in (0, inf) τ, got "
-                             f"{amplitude_relaxation!r}")
         if not (math.isfinite(shape_velocity) and shape_velocity >= 0):
             raise ValueError(f"shape_velocity must be a gain in [0, inf), got {shape_velocity!r}")
         if not (0.0 < substep <= 0.5):
@@ -195,7 +177,6 @@ class PhaseSwimmers:
         self.n = int(n)
         self.relaxation = relaxation
         self.phase_relaxation = phase_relaxation
-        self.amplitude_relaxation = amplitude_relaxation
         self.substep = float(substep)
         self.parallel = bool(parallel)
         self._kernel = _step_parallel if parallel else _step
@@ -203,14 +184,12 @@ class PhaseSwimmers:
         self._gain = float(shape_velocity)
         derived = _derived(tables, self._gain)
         self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
-        self._mean = derived["mean"]
         self._shape = np.array(tables.velocity.shape[:3], np.int64)
         self._spans = np.log([spec.activity_span, spec.viscosity_span])
         self.pose = np.zeros((n, 3))
         self.phase = np.zeros(n)
         self.effective = np.zeros((n, 3))
         self.effective_phase = np.zeros((n, 3))
-        self.amplitude = np.ones(n)
         self.t = np.zeros(n)
 
     # -- controls ----------------------------------------------------------------------
@@ -268,7 +247,6 @@ class PhaseSwimmers:
         self.pose[mask] = pose[mask]
         self.effective[mask] = u[mask]
         self.effective_phase[mask] = u[mask]
-        self.amplitude[mask] = 1.0
         self.t[mask] = 0.0
 
     def step(self, controls: np.ndarray, dt: float) -> None:
@@ -277,9 +255,8 @@ class PhaseSwimmers:
             raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")
         u = self.normalise(controls)
         nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
-        self._kernel(self.pose, self.phase, self.effective, self.effective_phase, self.amplitude,
-                     u, dt, nsub, self.relaxation, self.phase_relaxation,
-                     self.amplitude_relaxation, self._vel, self._aux, self._shape)
+        self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
+                     self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
         self.t += dt
 
     def fields(self, sensor_index: np.ndarray) -> dict[str, np.ndarray]:
@@ -289,23 +266,21 @@ class PhaseSwimmers:
         if idx.ndim != 1 or np.any(idx < 0) or np.any(idx >= m):
             raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
         out = np.empty((self.n, idx.size, 3))
-        _fields(self.phase, self.effective, self.amplitude, idx, self._fields, self._mean,
-                self._aux, self._shape, out)
+        _fields(self.phase, self.effective, idx, self._fields, self._aux, self._shape, out)
         return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
 
     def velocity(self, controls: np.ndarray) -> np.ndarray:
         """Head-frame (U_x, U_y, Ω) (N, 3) now, with ``controls`` (N, 3) applied."""
         u = self.normalise(controls)
         out = np.empty((self.n, 3))
-        _velocity_all(self.phase, self.effective, self.effective_phase, self.amplitude, u,
-                      self.relaxation, self.phase_relaxation, self.amplitude_relaxation,
-                      self._vel, self._aux, self._shape, out)
+        _velocity_all(self.phase, self.effective, self.effective_phase, u, self.relaxation,
+                      self.phase_relaxation, self._vel, self._aux, self._shape, out)
         return out
 
     def __getstate__(self) -> dict:
         # the compiled kernel and the derived arrays are rebuilt from the tables on load
         state = {k: v for k, v in self.__dict__.items()
-                 if k not in ("_kernel", "_vel", "_aux", "_fields", "_mean")}
+                 if k not in ("_kernel", "_vel", "_aux", "_fields")}
         state["_gain"] = self._gain
         return state
 
@@ -314,17 +289,15 @@ class PhaseSwimmers:
         self._kernel = _step_parallel if self.parallel else _step
         derived = _derived(self.tables, self._gain)
         self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
-        self._mean = derived["mean"]
 
     def get_state(self) -> dict[str, np.ndarray]:
         """Copies of the state arrays (for snapshots and pickling)."""
         return {"pose": self.pose.copy(), "phase": self.phase.copy(),
                 "effective": self.effective.copy(),
-                "effective_phase": self.effective_phase.copy(),
-                "amplitude": self.amplitude.copy(), "t": self.t.copy()}
+                "effective_phase": self.effective_phase.copy(), "t": self.t.copy()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        for k in ("pose", "phase", "effective", "effective_phase", "amplitude", "t"):
+        for k in ("pose", "phase", "effective", "effective_phase", "t"):
             getattr(self, k)[...] = state[k]
 
 
@@ -437,39 +410,11 @@ def _freq_at(aux, u, shape):  # pragma: no cover - compiled
     return f
 
 
-@numba.njit(cache=True, inline="always")
-def _amplitude_at(aux, u, shape):  # pragma: no cover - compiled
-    """Beat amplitude Ā (rad RMS) of the cycle at u and ∂Ā/∂a (multilinear; no allocation)."""
-    ia, ic, iv, weights = _corners(u, shape)
-    amp = 0.0
-    slope = 0.0
-    for k in range(8):
-        g = weights[k]
-        if g == 0.0:
-            continue
-        da, dc, dv = _CORNERS[k]
-        amp += g * aux[ia + da, ic + dc, iv + dv, 5]
-        slope += g * aux[ia + da, ic + dc, iv + dv, 6]
-    return amp, slope
-
-
-@numba.njit(cache=True, inline="always")
-def _amplitude_rate(aux, ueff, u, r, tau, tau_amp, shape):  # pragma: no cover - compiled
-    """dr/dt of the amplitude ratio r = A / Ā(ũ): the beat amplitude A relaxes to Ā(u) with
-    τ_A while the cycle it is measured against moves with ũ."""
-    amp, slope = _amplitude_at(aux, ueff, shape)
-    target, _ = _amplitude_at(aux, u, shape)
-    rate_a = (u[0] - ueff[0]) / tau[0]
-    return ((target - r * amp) / tau_amp - r * slope * rate_a) / amp
-
-
 @numba.njit(cache=True)
-def _body(vel, aux, phase, ueff, uphase, u, r, tau, tau_amp, shape, buf, abuf,
-          v):  # pragma: no cover
+def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma: no cover
     """Head-frame velocity v (3,) of a swimmer at phase φ, shape control ueff, phase-speed
-    control uphase, amplitude ratio r, target control u.  The shape is Γ̄ + r (Γ(ψ, ũ) − Γ̄)
-    with ψ = φ + o(ũ) (o: isochron offset), so V = T(ũ) ψ̇ V_r + W_r ṙ + Σ W_k ũ̇_k
-    (phase.amplitude: quadratics in r − 1)."""
+    control uphase, target control u.  The shape is Γ(ψ, ũ) with ψ = φ + o(ũ) (o: isochron
+    offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k."""
     _grid_interp(aux, ueff, shape, abuf)
     psi = phase + abuf[0]
     psi -= math.floor(psi)
@@ -479,25 +424,20 @@ def _body(vel, aux, phase, ueff, uphase, u, r, tau, tau_amp, shape, buf, abuf,
         rate = (u[k] - ueff[k]) / tau[k]
         psidot += abuf[1 + k] * rate
     scale = psidot / abuf[4]              # × T(ũ)
-    rdot = _amplitude_rate(aux, ueff, u, r, tau, tau_amp, shape)
-    x = r - 1.0
-    for q in range(15):                   # the quadratic in r − 1, in place in buf[:15]
-        buf[q] = buf[q] + x * (buf[15 + q] + x * buf[30 + q])
-    for i in range(3):
-        v[i] = buf[i] * scale + buf[3 + i] * rdot
+    for r in range(3):
+        v[r] = buf[r] * scale
     for k in range(3):
         rate = (u[k] - ueff[k]) / tau[k]
         if rate != 0.0:
-            for i in range(3):
-                v[i] += buf[6 + 3 * k + i] * rate
+            for r in range(3):
+                v[r] += buf[3 + 3 * k + r] * rate
 
 
-def _step_impl(pose, phase, ueff, uphase, amplitude, u, dt, nsub, tau, tau_phase, tau_amp,
-               vel, aux, shape):  # pragma: no cover
+def _step_impl(pose, phase, ueff, uphase, u, dt, nsub, tau, tau_phase, vel, aux,
+          shape):  # pragma: no cover
     h = dt / nsub
     decay = np.exp(-h / tau)
     decay_phase = np.exp(-h / tau_phase)
-    decay_amp = math.exp(-h / tau_amp)
     for n in numba.prange(pose.shape[0]):
         # per swimmer (thread-local under prange): swimmers never share state, so the
         # result does not depend on the thread count
@@ -509,24 +449,17 @@ def _step_impl(pose, phase, ueff, uphase, amplitude, u, dt, nsub, tau, tau_phase
         up = uphase[n].copy()
         un = u[n]
         ph = phase[n]
-        r = amplitude[n]
-        target, _ = _amplitude_at(aux, un, shape)
         x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
-        _body(vel, aux, ph, ue, up, un, r, tau, tau_amp, shape, buf, abuf, before)
+        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
         f0 = _freq_at(aux, up, shape)
         for _ in range(nsub):
-            # the beat amplitude A = r Ā(ũ) relaxes exactly; r follows from the new ũ
-            amp, _ = _amplitude_at(aux, ue, shape)
-            big = target + (r * amp - target) * decay_amp
             for k in range(3):
                 ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
                 up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
-            amp, _ = _amplitude_at(aux, ue, shape)
-            r = big / amp
             f1 = _freq_at(aux, up, shape)
             ph += 0.5 * h * (f0 + f1)
             ph -= math.floor(ph)
-            _body(vel, aux, ph, ue, up, un, r, tau, tau_amp, shape, buf, abuf, after)
+            _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
             # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
             th1 = th + 0.5 * h * (before[2] + after[2])
             c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
@@ -534,13 +467,12 @@ def _step_impl(pose, phase, ueff, uphase, amplitude, u, dt, nsub, tau, tau_phase
             y += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
             th = th1
             f0 = f1
-            for i in range(3):
-                before[i] = after[i]
+            for r in range(3):
+                before[r] = after[r]
         pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
         phase[n] = ph
         ueff[n] = ue
         uphase[n] = up
-        amplitude[n] = r
 
 
 _step = numba.njit(cache=True)(_step_impl)
@@ -548,34 +480,27 @@ _step_parallel = numba.njit(cache=True, parallel=True)(_step_impl)
 
 
 @numba.njit(cache=True)
-def _velocity_all(phase, ueff, uphase, amplitude, u, tau, tau_phase, tau_amp, vel, aux, shape,
+def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
                   out):  # pragma: no cover
     buf = np.empty(vel.shape[4])
     abuf = np.empty(aux.shape[3])
     v = np.empty(3)
     for n in range(phase.shape[0]):
-        _body(vel, aux, phase[n], ueff[n], uphase[n], u[n], amplitude[n], tau, tau_amp, shape,
-              buf, abuf, v)
+        _body(vel, aux, phase[n], ueff[n], uphase[n], u[n], tau, shape, buf, abuf, v)
         out[n] = v
 
 
 @numba.njit(cache=True)
-def _fields(phase, ueff, amplitude, idx, table, mean, aux, shape, out):  # pragma: no cover
+def _fields(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
     """out (N, K, 3) = (γ, n⁺, n⁻) at nodes idx from table (na, nc, nv, M, m, 3), at the
-    table phase ψ = φ + o(ũ), scaled about the cycle mean (na, nc, nv, m, 3) by r."""
+    table phase ψ = φ + o(ũ)."""
     abuf = np.empty(aux.shape[3])
-    centre = np.empty(3)
     for n in range(phase.shape[0]):
         _grid_interp(aux, ueff[n], shape, abuf)
         psi = phase[n] + abuf[0]
         psi -= math.floor(psi)
-        r = amplitude[n]
         for kk in range(idx.size):
             _interp(table[:, :, :, :, idx[kk], :], psi, ueff[n], shape, out[n, kk])
-            if r != 1.0:
-                _grid_interp(mean[:, :, :, idx[kk], :], ueff[n], shape, centre)
-                for q in range(3):
-                    out[n, kk, q] = centre[q] + r * (out[n, kk, q] - centre[q])
 
 
 def physical_controls(actions: np.ndarray, names: tuple[str, ...], params,
