@@ -170,3 +170,34 @@ def test_shipped_phase_k_over_16_is_the_decoupled_envs_reset_state_k():
         for name in ("n_plus", "n_minus"):
             rms = np.sqrt(np.mean((got[name][k] - f[name]) ** 2))
             assert rms < 0.03 * np.ptp(f[name]), (k, name)
+
+
+def test_asymmetry_adds_a_static_bend_to_the_beat(small_tables):
+    # The RD model is linear in C (moment γ_ss − μ(γ − C s), tip γ_s(1) = C, base γ(0) = 0
+    # and the motors see γ_t only), so γ − C s obeys the C = 0 model: every cycle of
+    # asymmetry c is the c = 0 cycle bent by c·s, with the same motors and period
+    # (docs/phase-model.md; the phases are aligned by γ's fundamental mode, which c·s lacks).
+    tables = small_tables
+    spec = tables.spec
+    s = np.linspace(0.0, 1.0, spec.points)
+    mid = spec.n_asymmetry // 2
+    for j, c in enumerate(spec.axes()[1] * spec.max_curvature):
+        bent = tables.gamma[:, j].astype(float) - c * s
+        beat = np.ptp(tables.gamma[:, mid])
+        assert np.max(np.abs(bent - tables.gamma[:, mid])) < 0.02 * beat, c
+        for name in ("n_plus", "n_minus"):
+            got, ref = getattr(tables, name)[:, j], getattr(tables, name)[:, mid]
+            # (RMS: a detachment front off by a fraction of a sample costs single nodes more)
+            assert np.sqrt(np.mean((got - ref) ** 2)) < 0.01 * np.ptp(ref), (c, name)
+        assert np.allclose(tables.period[:, j], tables.period[:, mid], rtol=1e-3)
+
+
+def test_floquet_multipliers_of_a_cycle(small_tables, monkeypatch, tmp_path):
+    # One multiplier is 1 (the phase direction: a perturbation along the cycle neither grows
+    # nor decays), all others decay (a stable cycle); the slowest decay takes a few τ.
+    from flagella_gym.phase.floquet import floquet_multipliers
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))
+    f = floquet_multipliers(small_tables.spec, np.zeros(3), modes=4)
+    assert abs(f["multipliers"][0] - 1.0) < 0.02
+    assert np.all(f["modulus"][1:] < 0.9)
+    assert 0.5 < f["decay_time"][1] < 20.0
