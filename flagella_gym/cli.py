@@ -350,6 +350,7 @@ def _cmd_bench_fidelity(args: argparse.Namespace) -> int:
     from .bench.fidelity import run_fidelity_bench
     _emit(run_fidelity_bench(sequences=args.sequences, hold=args.hold, duration=args.duration,
                              chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
+                             self_delay=args.self_delay,
                              log=(lambda *_: None) if args.json else print))
     return 0
 
@@ -390,6 +391,9 @@ def _add_phase_parsers(sub, bench_kinds) -> None:
     bf.add_argument("--chemoeh", type=int, default=3, help="sequences also run on chemoEH")
     bf.add_argument("--seed", type=int, default=1000, help="first held-out sequence seed")
     bf.add_argument("--table", help="table file (default: the shipped table)")
+    bf.add_argument("--self-delay", type=float, default=0.01,
+                    help="also run the decoupled model this fraction of a period late against "
+                         "itself (its own predictability; 0: skip)")
     bf.set_defaults(func=_cmd_bench_fidelity)
     bp = bench_kinds.add_parser("phase", help="phase model steps/s at N = 1 and N swimmers vs "
                                 "the decoupled model")

@@ -215,3 +215,15 @@ def test_pickled_swimmers_continue_bit_for_bit_and_share_lookup_arrays(small_tab
     # models on the same tables object share the (large) derived lookup arrays
     other = PhaseSwimmers(tables, 7)
     assert other._vel is ps._vel and other._fields is ps._fields
+
+
+def test_reference_predictability_gap(small_tables, monkeypatch, tmp_path):
+    # The decoupled model against itself: no delay gives the same run bit for bit; a start
+    # 0.01 of a period later on the cycle stays close over a few switches but is not the same.
+    from flagella_gym.phase.fidelity import mechanistic_path, random_controls, self_gap
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))
+    ctrl = random_controls(0, 4, (True, True, False))
+    ref = mechanistic_path(small_tables, ctrl, snapshot=3, heading=0.5)
+    assert self_gap(small_tables, ctrl, ref, delay=0.0, snapshot=3, heading=0.5) == (0.0, 0.0)
+    path, heading = self_gap(small_tables, ctrl, ref, delay=0.01, snapshot=3, heading=0.5)
+    assert 0.0 < path < 0.1 and 0.0 < heading < 0.2

@@ -12,7 +12,10 @@ Fidelity (worst case over the cases run, never the mean):
    end-position error relative to the start over the path length, and heading error;
 3. the same for the first ``chemoeh_sequences`` seeds against chemoEH, beside the
    decoupled-vs-chemoEH gap;
-4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid).
+4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid);
+5. the reference's own predictability: the decoupled model on the same sequences started
+   ``self_delay`` of a period later, against itself (what worst case a reduced model can hope
+   for; 0 skips it).
 
 Speed: raw model steps per second (``dt`` τ each) at N = 1 and N = ``swimmers``, with the
 decoupled :class:`~flagella_gym.simulation.Simulation` measured in the same run as the baseline.
@@ -69,16 +72,13 @@ def _sequences(tables, seeds, hold, duration, model, log, reference=None) -> lis
     return out
 
 
-def _gap(a: dict, b: dict) -> tuple[float, float]:
-    """Path-relative end error and heading error of path a against reference path b."""
-    path = float(np.sum(np.hypot(*np.diff(b["heads"], axis=0).T)))
-    return (float(np.hypot(*(a["heads"][-1] - b["heads"][-1]))) / path,
-            abs(float(a["poses"][-1, 2] - b["poses"][-1, 2])))
+_gap = F.path_gap
 
 
 def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float = 100.0,
                        chemoeh_sequences: int = 3, seed: int = 1000, table: str | None = None,
                        long_sequences: int = 5, long_hold: float = 10.0,
+                       self_delay: float = 0.01,
                        log: Callable[[str], None] = print) -> dict:
     """The fidelity report (module docstring); top-level keys are the worst cases against the
     decoupled model: speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err."""
@@ -117,6 +117,21 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
         report["long_hold"] = {"hold": long_hold, "count": long_sequences,
                                "path_rel_err": max(r["path_rel_err"] for r in long),
                                "heading_err": max(r["heading_err"] for r in long)}
+    if self_delay:
+        axes = tuple(n > 1 for n in tables.velocity.shape[:3])
+        gaps = []
+        for sd, r in zip(seeds, seq):
+            snap, heading = _start(sd)
+            ctrl = F.random_controls(sd, round(duration / hold), axes)
+            gaps.append(F.self_gap(tables, ctrl, r["ref"], delay=self_delay, hold=hold,
+                                   snapshot=snap, heading=heading))
+        report["self"] = {"delay": self_delay, "count": sequences,
+                          "path_rel_err": max(g[0] for g in gaps),
+                          "heading_err": max(g[1] for g in gaps),
+                          "path_rel_err_mean": float(np.mean([g[0] for g in gaps])),
+                          "heading_err_mean": float(np.mean([g[1] for g in gaps]))}
+        log(f"  decoupled vs itself {self_delay} of a period later: worst path "
+            f"{report['self']['path_rel_err']:.3f}, heading {report['self']['heading_err']:.3f} rad")
     if chemoeh_sequences:
         ch = _sequences(tables, seeds[:chemoeh_sequences], hold, duration, "chemoeh", log)
         gaps = [_gap(s["ref"], c["ref"]) for s, c in zip(seq, ch)]

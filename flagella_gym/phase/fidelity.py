@@ -26,9 +26,11 @@ __all__ = [
     "cycle_phase",
     "head_of",
     "mechanistic_path",
+    "path_gap",
     "phase_path",
     "physical",
     "random_controls",
+    "self_gap",
     "sequence_case",
 ]
 
@@ -160,13 +162,23 @@ def sequence_case(tables: PhaseTables, controls: np.ndarray, *, hold: float = 2.
 
 
 def mechanistic_path(tables: PhaseTables, controls: np.ndarray, *, hold: float = 2.0,
-                     snapshot: int = 0, heading: float = 0.0, model: str = "decoupled") -> dict:
-    """Poses (S+1, 3) and heads (S+1, 2) of ``model`` at every switch (see sequence_case)."""
+                     snapshot: int = 0, heading: float = 0.0, model: str = "decoupled",
+                     delay: float = 0.0) -> dict:
+    """Poses (S+1, 3) and heads (S+1, 2) of ``model`` at every switch (see sequence_case).
+
+    ``delay``: start that fraction of the base period later on the base cycle (same pose and
+    controls) -- against the undelayed run, the reference's own predictability
+    (:func:`self_gap`)."""
     from ..envs.limit_cycle import limit_cycle, place
     from ..simulation import Simulation
     spec = tables.spec
     cycle = limit_cycle(model, spec.params, spec.options(), settle=spec.settle)
-    sim = Simulation.restore(place(cycle.snapshots[snapshot], 0.0, 0.0, heading))
+    start = cycle.snapshots[snapshot]
+    if delay:
+        later = Simulation.restore(start)
+        later.advance(later.t + delay * cycle.period)
+        start = later.snapshot()
+    sim = Simulation.restore(place(start, 0.0, 0.0, heading))
     t0 = sim.t
     poses = [sim.pose]
     current = np.zeros(3)
@@ -178,6 +190,28 @@ def mechanistic_path(tables: PhaseTables, controls: np.ndarray, *, hold: float =
         poses.append(sim.pose)
     poses = np.array(poses)
     return {"poses": poses, "heads": head_of(poses, spec.params.head_major)}
+
+
+def path_gap(path: dict, reference: dict) -> tuple[float, float]:
+    """End-position error of ``path`` against ``reference`` over the reference's path length
+    (head positions at every switch), and the end heading error (rad)."""
+    heads = reference["heads"]
+    length = float(np.sum(np.hypot(*np.diff(heads, axis=0).T)))
+    return (float(np.hypot(*(path["heads"][-1] - heads[-1]))) / length,
+            abs(float(path["poses"][-1, 2] - reference["poses"][-1, 2])))
+
+
+def self_gap(tables: PhaseTables, controls: np.ndarray, reference: dict, *, delay: float,
+             hold: float = 2.0, snapshot: int = 0, heading: float = 0.0,
+             model: str = "decoupled") -> tuple[float, float]:
+    """:func:`path_gap` of ``model`` started ``delay`` of a period later against its own
+    undelayed ``reference`` run (a :func:`mechanistic_path` result): how far a phase error of
+    ``delay`` carries under these controls, i.e. what worst case any reduced model can hope
+    for (measured: 0.01 of a period → up to 6 % of the path / 0.15 rad in 100 τ of random 2 τ
+    holds, docs/phase-model.md)."""
+    late = mechanistic_path(tables, controls, hold=hold, snapshot=snapshot, heading=heading,
+                            model=model, delay=delay)
+    return path_gap(late, reference)
 
 
 def phase_path(tables: PhaseTables, controls: np.ndarray, *, hold: float = 2.0,
