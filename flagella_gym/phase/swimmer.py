@@ -46,8 +46,6 @@ __all__ = ["PhaseSwimmers", "physical_controls", "shape_velocity_table"]
 #: viscosity) and of the one that sets the phase speed dφ/dt = 1/T(ũ_φ): the table spec's
 #: (TableSpec.relaxation, .phase_relaxation), used unless given
 CONTROL_NAMES = ("mu_a", "sp", "curvature")
-#: prototype: static-bend response (σ, ω, k) at a = -1, 0, 1
-BEND = ((0.355, 1.943, 1.233 - 0.355 + 0.355), (0.256, 1.350, 0.760), (0.166, 0.947, 0.414))
 
 
 def shape_velocity_table(tables: PhaseTables) -> np.ndarray:
@@ -163,8 +161,7 @@ class PhaseSwimmers:
     def __init__(self, tables: PhaseTables, n: int, *,
                  relaxation: tuple[float, float, float] | None = None,
                  phase_relaxation: tuple[float, float, float] | None = None,
-                 substep: float = 0.05, shape_velocity: float = 1.0, parallel: bool = False,
-                 bend=None):
+                 substep: float = 0.05, shape_velocity: float = 1.0, parallel: bool = False):
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
         # the table's phases are calibrated with its spec's constants (TableSpec.switch_time)
@@ -188,14 +185,11 @@ class PhaseSwimmers:
         derived = _derived(tables, self._gain)
         self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
         self._shape = np.array(tables.velocity.shape[:3], np.int64)
-        self._bend = np.array(BEND if bend is None else bend, float)
         self._spans = np.log([spec.activity_span, spec.viscosity_span])
         self.pose = np.zeros((n, 3))
         self.phase = np.zeros(n)
         self.effective = np.zeros((n, 3))
         self.effective_phase = np.zeros((n, 3))
-        self.bend_rate = np.zeros(n)
-        self.target = np.zeros((n, 3))
         self.t = np.zeros(n)
 
     # -- controls ----------------------------------------------------------------------
@@ -253,8 +247,6 @@ class PhaseSwimmers:
         self.pose[mask] = pose[mask]
         self.effective[mask] = u[mask]
         self.effective_phase[mask] = u[mask]
-        self.bend_rate[mask] = 0.0
-        self.target[mask] = u[mask]
         self.t[mask] = 0.0
 
     def step(self, controls: np.ndarray, dt: float) -> None:
@@ -263,9 +255,8 @@ class PhaseSwimmers:
             raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")
         u = self.normalise(controls)
         nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
-        self._kernel(self.pose, self.phase, self.effective, self.effective_phase,
-                     self.bend_rate, self.target, u, dt, nsub, self.relaxation,
-                     self.phase_relaxation, self._bend, self._vel, self._aux, self._shape)
+        self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
+                     self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
         self.t += dt
 
     def fields(self, sensor_index: np.ndarray) -> dict[str, np.ndarray]:
@@ -282,9 +273,8 @@ class PhaseSwimmers:
         """Head-frame (U_x, U_y, Ω) (N, 3) now, with ``controls`` (N, 3) applied."""
         u = self.normalise(controls)
         out = np.empty((self.n, 3))
-        _velocity_all(self.phase, self.effective, self.effective_phase, self.bend_rate,
-                      self.target, u, self.relaxation, self._bend, self._vel, self._aux,
-                      self._shape, out)
+        _velocity_all(self.phase, self.effective, self.effective_phase, u, self.relaxation,
+                      self.phase_relaxation, self._vel, self._aux, self._shape, out)
         return out
 
     def __getstate__(self) -> dict:
@@ -304,12 +294,10 @@ class PhaseSwimmers:
         """Copies of the state arrays (for snapshots and pickling)."""
         return {"pose": self.pose.copy(), "phase": self.phase.copy(),
                 "effective": self.effective.copy(),
-                "effective_phase": self.effective_phase.copy(),
-                "bend_rate": self.bend_rate.copy(), "target": self.target.copy(),
-                "t": self.t.copy()}
+                "effective_phase": self.effective_phase.copy(), "t": self.t.copy()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        for k in ("pose", "phase", "effective", "effective_phase", "bend_rate", "target", "t"):
+        for k in ("pose", "phase", "effective", "effective_phase", "t"):
             getattr(self, k)[...] = state[k]
 
 
@@ -321,10 +309,10 @@ def _axis(x, n):
         return 0, 0.0
     f = (x + 1.0) * 0.5 * (n - 1)
     if f <= 0.0:
-        return 0, f          # linear extrapolation below the grid (prototype)
+        return 0, 0.0
     i = int(f)
     if i >= n - 1:
-        return n - 2, f - (n - 2)
+        return n - 2, 1.0
     return i, f - i
 
 
@@ -422,50 +410,31 @@ def _freq_at(aux, u, shape):  # pragma: no cover - compiled
     return f
 
 
-@numba.njit(cache=True, inline="always")
-def _bend_at(bend, a):  # pragma: no cover - compiled
-    """Damping σ (1/τ), frequency ω (1/τ) and kick gain k (1/τ) of the static bend's response
-    at activity coordinate a (linear over the rows of ``bend`` (n, 3), equally spaced in a)."""
-    i, w = _axis(a, bend.shape[0])
-    if w == 0.0:
-        return bend[i, 0], bend[i, 1], bend[i, 2]
-    return ((1.0 - w) * bend[i, 0] + w * bend[i + 1, 0],
-            (1.0 - w) * bend[i, 1] + w * bend[i + 1, 1],
-            (1.0 - w) * bend[i, 2] + w * bend[i + 1, 2])
-
-
 @numba.njit(cache=True)
-def _body(vel, aux, phase, ueff, uphase, rates, shape, buf, abuf, v):  # pragma: no cover
+def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma: no cover
     """Head-frame velocity v (3,) of a swimmer at phase φ, shape control ueff, phase-speed
-    control uphase, shape-control rates ũ̇ (3,).  The shape is Γ(ψ, ũ) with ψ = φ + o(ũ)
-    (o: isochron offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k."""
+    control uphase, target control u.  The shape is Γ(ψ, ũ) with ψ = φ + o(ũ) (o: isochron
+    offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k."""
     _grid_interp(aux, ueff, shape, abuf)
     psi = phase + abuf[0]
     psi -= math.floor(psi)
     _interp(vel, psi, ueff, shape, buf)
     psidot = _freq_at(aux, uphase, shape)  # 1/T(ũ_φ)
     for k in range(3):
-        psidot += abuf[1 + k] * rates[k]
+        rate = (u[k] - ueff[k]) / tau[k]
+        psidot += abuf[1 + k] * rate
     scale = psidot / abuf[4]              # × T(ũ)
     for r in range(3):
         v[r] = buf[r] * scale
     for k in range(3):
-        if rates[k] != 0.0:
+        rate = (u[k] - ueff[k]) / tau[k]
+        if rate != 0.0:
             for r in range(3):
-                v[r] += buf[3 + 3 * k + r] * rates[k]
+                v[r] += buf[3 + 3 * k + r] * rate
 
 
-@numba.njit(cache=True, inline="always")
-def _rates(ue, un, bend_rate, tau, rates):  # pragma: no cover - compiled
-    """ũ̇ (3,): first-order relaxation for activity and viscosity, the bend's own rate for
-    asymmetry."""
-    rates[0] = (un[0] - ue[0]) / tau[0]
-    rates[1] = bend_rate
-    rates[2] = (un[2] - ue[2]) / tau[2]
-
-
-def _step_impl(pose, phase, ueff, uphase, bend_rate, target, u, dt, nsub, tau, tau_phase,
-               bend, vel, aux, shape):  # pragma: no cover
+def _step_impl(pose, phase, ueff, uphase, u, dt, nsub, tau, tau_phase, vel, aux,
+          shape):  # pragma: no cover
     h = dt / nsub
     decay = np.exp(-h / tau)
     decay_phase = np.exp(-h / tau_phase)
@@ -476,50 +445,34 @@ def _step_impl(pose, phase, ueff, uphase, bend_rate, target, u, dt, nsub, tau, t
         abuf = np.empty(aux.shape[3])
         before = np.empty(3)
         after = np.empty(3)
-        rates = np.empty(3)
         ue = ueff[n].copy()
         up = uphase[n].copy()
         un = u[n]
         ph = phase[n]
-        # a switch of the asymmetry kicks the bend's rate (its response starts with a slope)
-        sig, om, gain = _bend_at(bend, ue[0])
-        y = bend_rate[n] + gain * (un[1] - target[n, 1])
-        x, yy, th = pose[n, 0], pose[n, 1], pose[n, 2]
-        _rates(ue, un, y, tau, rates)
-        _body(vel, aux, ph, ue, up, rates, shape, buf, abuf, before)
+        x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
+        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
         f0 = _freq_at(aux, up, shape)
         for _ in range(nsub):
-            # the bend b = ũ_c: a damped oscillation about the target, exact over the sub-step
-            sig, om, gain = _bend_at(bend, ue[0])
-            e = math.exp(-sig * h)
-            co, si = math.cos(om * h), math.sin(om * h)
-            d = ue[1] - un[1]
-            d1 = e * ((co + sig / om * si) * d + si / om * y)
-            y = e * (-(sig * sig + om * om) / om * si * d + (co - sig / om * si) * y)
             for k in range(3):
                 ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
                 up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
-            ue[1] = un[1] + d1
             f1 = _freq_at(aux, up, shape)
             ph += 0.5 * h * (f0 + f1)
             ph -= math.floor(ph)
-            _rates(ue, un, y, tau, rates)
-            _body(vel, aux, ph, ue, up, rates, shape, buf, abuf, after)
+            _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
             # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
             th1 = th + 0.5 * h * (before[2] + after[2])
             c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
             x += 0.5 * h * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))
-            yy += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
+            y += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
             th = th1
             f0 = f1
             for r in range(3):
                 before[r] = after[r]
-        pose[n, 0], pose[n, 1], pose[n, 2] = x, yy, th
+        pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
         phase[n] = ph
         ueff[n] = ue
         uphase[n] = up
-        bend_rate[n] = y
-        target[n] = un
 
 
 _step = numba.njit(cache=True)(_step_impl)
@@ -527,16 +480,13 @@ _step_parallel = numba.njit(cache=True, parallel=True)(_step_impl)
 
 
 @numba.njit(cache=True)
-def _velocity_all(phase, ueff, uphase, bend_rate, target, u, tau, bend, vel, aux, shape,
+def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
                   out):  # pragma: no cover
     buf = np.empty(vel.shape[4])
     abuf = np.empty(aux.shape[3])
     v = np.empty(3)
-    rates = np.empty(3)
     for n in range(phase.shape[0]):
-        sig, om, gain = _bend_at(bend, ueff[n, 0])
-        _rates(ueff[n], u[n], bend_rate[n] + gain * (u[n, 1] - target[n, 1]), tau, rates)
-        _body(vel, aux, phase[n], ueff[n], uphase[n], rates, shape, buf, abuf, v)
+        _body(vel, aux, phase[n], ueff[n], uphase[n], u[n], tau, shape, buf, abuf, v)
         out[n] = v
 
 
