@@ -13,7 +13,10 @@ Fidelity (worst case over the cases run, never the mean):
 3. the same for the first ``chemoeh_sequences`` seeds against chemoEH, beside the
    decoupled-vs-chemoEH gap;
 4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid);
-5. the reference's own predictability: the decoupled model on the same sequences started
+5. statistics over the sequences, not path by path (what a rung that cannot follow each path
+   can still get right): mean path length and net displacement, and the spread of the heading
+   change over ``window`` τ windows;
+6. the reference's own predictability: the decoupled model on the same sequences started
    ``self_delay`` of a period later, against itself (what worst case a reduced model can hope
    for; 0 skips it).
 
@@ -75,10 +78,33 @@ def _sequences(tables, seeds, hold, duration, model, log, reference=None) -> lis
 _gap = F.path_gap
 
 
+def _statistics(seq: list[dict], hold: float, window: float) -> dict:
+    """Mean path length and net displacement (L) and the sd of the heading change over
+    ``window`` τ windows (rad), for the reference and the phase model, and the sd of their
+    difference (rad)."""
+    n = max(1, round(window / hold))
+
+    def turns(poses: np.ndarray) -> np.ndarray:
+        th = poses[::n, 2]
+        return np.diff(th)
+
+    out = {"window": n * hold}
+    for name in ("ref", "phase"):
+        heads = [r[name]["heads"] for r in seq]
+        out[f"path_length_{name}"] = float(np.mean(
+            [np.sum(np.hypot(*np.diff(h, axis=0).T)) for h in heads]))
+        out[f"displacement_{name}"] = float(np.mean([np.hypot(*(h[-1] - h[0])) for h in heads]))
+        out[f"turn_sd_{name}"] = float(np.std(np.concatenate(
+            [turns(r[name]["poses"]) for r in seq])))
+    out["turn_diff_sd"] = float(np.std(np.concatenate(
+        [turns(r["phase"]["poses"]) - turns(r["ref"]["poses"]) for r in seq])))
+    return out
+
+
 def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float = 100.0,
                        chemoeh_sequences: int = 3, seed: int = 1000, table: str | None = None,
                        long_sequences: int = 5, long_hold: float = 10.0,
-                       self_delay: float = 0.01,
+                       self_delay: float = 0.01, window: float = 20.0,
                        log: Callable[[str], None] = print) -> dict:
     """The fidelity report (module docstring); top-level keys are the worst cases against the
     decoupled model: speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err."""
@@ -112,6 +138,12 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
                       "heading_err": [r["heading_err"] for r in seq]},
         "constant": [{k: v for k, v in r.items()} for r in const],
     }
+    report["statistics"] = _statistics(seq, hold, window)
+    st = report["statistics"]
+    log(f"  statistics: path length {st['path_length_ref']:.2f} vs {st['path_length_phase']:.2f} L, "
+        f"net displacement {st['displacement_ref']:.2f} vs {st['displacement_phase']:.2f} L, "
+        f"{st['window']:.0f} τ heading change sd {st['turn_sd_ref']:.2f} vs "
+        f"{st['turn_sd_phase']:.2f} rad (difference sd {st['turn_diff_sd']:.2f})")
     if long_sequences:
         long = _sequences(tables, seeds[:long_sequences], long_hold, duration, "decoupled", log)
         report["long_hold"] = {"hold": long_hold, "count": long_sequences,
