@@ -192,9 +192,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_sweep(args: argparse.Namespace) -> int:
-    from .bench.sweep import run_sweep_bench
-    _emit(run_sweep_bench(sample=args.sample, seed=args.seed,
-                          log=(lambda *_: None) if args.json else print))
+    from .bench.sweep import early_stop_effect, run_sweep_bench
+    log = (lambda *_: None) if args.json else print
+    report = run_sweep_bench(sample=args.sample, seed=args.seed, log=log)
+    if args.early_stop:
+        report["early_stop"] = early_stop_effect(sample=args.early_stop, log=log)
+    _emit(report)
     return 0
 
 
@@ -473,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
     bsweep.add_argument("--sample", type=int, default=16, help="paper-grid runs per measurement")
     bsweep.add_argument("--seed", type=int, default=0)
+    bsweep.add_argument("--early-stop", type=int, default=0, metavar="RUNS",
+                        help="also measure the opt-in early stop on RUNS other grid runs "
+                        "(cost ratio, R² of the modes against 100 τ; key early_stop)")
     bsweep.set_defaults(func=_cmd_bench_sweep)
 
     sweep = sub.add_parser("sweep", help="a parameter grid on Dask, resumable")

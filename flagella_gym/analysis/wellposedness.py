@@ -13,7 +13,7 @@ Two measurements, both made with the package's own machinery and written to one 
    :data:`BEAT_AMPLITUDE` rad).
 2. **Switching** -- what an env does under random extreme (bang-bang) actions of all three
    kinds at given spans and control interval, for :data:`STRESS_TAU` τ of simulated time
-   (:func:`stress_case`): the fraction of steps that end in a solver failure, and steps/s.
+   (at least 10 steps; :func:`stress_case`): the fraction of steps that end in a solver failure, and steps/s.
 
 Base parameters: the envs' default (bull sperm, Sp = 1).
 """
@@ -40,11 +40,12 @@ SP_FACTORS = (0.5, 1.0, 2.0)
 CONSTANT_T_END = 30.0
 #: a run beats if the tip's tangent angle swings by more than this (rad) in its second half
 BEAT_AMPLITUDE = 0.05
-#: (activity_span, viscosity_span, max_curvature) of the switching tests: the default, the
-#: documented maxima and beyond
-STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5), (4.0, 2.0, 2.0))
+#: (activity_span, viscosity_span, max_curvature) of the switching tests: the envs' default
+#: and the documented maxima (flagella_gym.envs.spans)
+STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5))
 STRESS_INTERVALS = (0.05, 0.5, 5.0)
-STRESS_TAU = 50.0
+#: simulated τ per switching test (chemoEH costs more per τ)
+STRESS_TAU = {"decoupled": 50.0, "chemoeh": 20.0}
 
 
 def _base():
@@ -90,7 +91,7 @@ def constant_map(model: str, store: str, workers: int = 1,
 
 
 def stress_case(model: str, spans: tuple[float, float, float], interval: float,
-                seed: int = 0, tau: float = STRESS_TAU) -> dict:
+                seed: int = 0, tau: float = 50.0) -> dict:
     """Random extreme actions (each of activity, viscosity, asymmetry at ±1, redrawn every
     step) on Chemotaxis-v0 of ``model`` at ``spans`` = (activity_span, viscosity_span,
     max_curvature), ``interval`` τ per step, for ``tau`` τ; episodes restart when they end
@@ -104,7 +105,7 @@ def stress_case(model: str, spans: tuple[float, float, float], interval: float,
                    viscosity_span=viscosity_span, max_curvature=max_curvature)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    steps = max(1, round(tau / interval))
+    steps = max(10, round(tau / interval))
     failures, reasons = 0, set()
     start = time.perf_counter()
     for a in rng.choice([-1.0, 1.0], size=(steps, 3)):
@@ -130,10 +131,12 @@ def _stress_all(folder: str, models: tuple[str, ...], log: Callable[[str], None]
     for model in models:
         for spans in STRESS_SPANS:
             for interval in STRESS_INTERVALS:
-                name = f"{model}-{spans[0]:g}-{spans[1]:g}-{spans[2]:g}-{interval:g}.json"
+                tau = STRESS_TAU[model]
+                name = (f"{model}-{spans[0]:g}-{spans[1]:g}-{spans[2]:g}-{interval:g}"
+                        f"-{tau:g}.json")
                 path = os.path.join(folder, name)
                 if not os.path.exists(path):
-                    case = stress_case(model, spans, interval)
+                    case = stress_case(model, spans, interval, tau=tau)
                     tmp = path + ".tmp"
                     with open(tmp, "w") as f:
                         json.dump(case, f)

@@ -30,6 +30,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
+from ..envs.spans import MAX_SPANS
 from ..recording import VectorRecorder
 from ..simulation import Simulation
 
@@ -147,8 +148,8 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 200,
             "recorder_speed_ratio": plain_s / recorded_s}
 
 
-#: The widest activity span the envs document (issue 15: at least 3), with max_curvature 1.5.
-WIDE_SPANS = {"activity_span": 3.0, "max_curvature": 1.5}
+#: The widest spans the envs document (flagella_gym.envs.spans: activity 3, curvature 1.5).
+WIDE_SPANS = {k: v for k, v in MAX_SPANS.items() if k != "viscosity_span"}
 
 
 def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:

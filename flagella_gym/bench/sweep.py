@@ -30,17 +30,57 @@ from ..sweeps.dask_driver import run_runs
 from ..sweeps.spec import Run
 from ..sweeps.store import SweepStore
 
-__all__ = ["run_sweep_bench"]
+__all__ = ["run_sweep_bench", "early_stop_effect"]
 
 TARGET_MINUTES = 30.0
 TARGET_SPEEDUP = 1.7
+
+
+def _runs(points: list[dict], early_stop: bool = False) -> list[Run]:
+    """The paper's runs (RD, 100 τ, 101 points, modes stored) at grid ``points``."""
+    return [Run("rd", dict(p), 100.0, 101, 1e-6, 0.01, "mode", early_stop) for p in points]
+
+
+def early_stop_effect(sample: int = 12, seed: int = 1,
+                      log: Callable[[str], None] = print) -> dict:
+    """The opt-in early stop (:mod:`flagella_gym.sweeps.early_stop`) on a grid sample, one
+    worker: worker time with it over without, and R² of its modes against the 100 τ runs'."""
+    from ..analysis.modes import r_squared
+    grid = paper_grid()
+    rng = np.random.default_rng(seed)
+    points = [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]
+    out: dict = {"sample": sample}
+    with tempfile.TemporaryDirectory() as full_dir, tempfile.TemporaryDirectory() as stop_dir:
+        for runs, store in ((_runs(points), full_dir), (_runs(points, True), stop_dir)):
+            run_runs(runs, store, workers=1, progress=False, log=lambda *_: None)
+        full, stop = SweepStore(full_dir), SweepStore(stop_dir)
+        full_s = sum(r["wall_time_s"] for r in full.records())
+        stop_records = stop.records()
+        stop_s = sum(r["wall_time_s"] for r in stop_records)
+        r2 = []
+        for a, b in zip(_runs(points), _runs(points, True)):
+            try:
+                r2.append(r_squared(full.mode(a.run_id)["mode"], stop.mode(b.run_id)["mode"]))
+            except FileNotFoundError:   # no beat: no mode on either side
+                continue
+        stopped = [r["early_stop_time"] for r in stop_records
+                   if np.isfinite(r.get("early_stop_time", np.nan))]
+    out.update(cost_ratio=stop_s / full_s, worker_s_per_run=full_s / sample,
+               worker_s_per_run_early_stop=stop_s / sample, stopped_runs=len(stopped),
+               mean_stop_time=float(np.mean(stopped)) if stopped else None,
+               modes_compared=len(r2), r2_min=min(r2) if r2 else None,
+               r2_mean=float(np.mean(r2)) if r2 else None)
+    log(f"early stop on {sample} grid runs: worker time x{out['cost_ratio']:.2f}, "
+        f"{len(stopped)} stopped (mean at {out['mean_stop_time']} τ), R² of the modes against "
+        f"100 τ: min {out['r2_min']}")
+    return out
 
 
 def _timed(points: list[dict], workers: int) -> tuple[float, dict, float]:
     """Wall time, the driver's report and the summed per-run worker time (s)."""
     with tempfile.TemporaryDirectory() as store:
         start = time.perf_counter()
-        runs = [Run("rd", dict(p), 100.0, 101, 1e-6, 0.01, "mode") for p in points]
+        runs = _runs(points)
         report = run_runs(runs, store, workers=workers, progress=False, log=lambda *_: None)
         wall = time.perf_counter() - start
         busy = sum(r.get("wall_time_s", 0.0) for r in SweepStore(store).records())

@@ -22,6 +22,7 @@ from ..parameters import SwimmerParams
 from ..registry import Registry
 from ..simulation import Simulation, SolverOptions
 from .limit_cycle import limit_cycle, place
+from .spans import check_spans
 
 __all__ = ["Swimmer", "Rung", "MechanisticRung", "register_rung", "get_rung", "rung_names",
            "START_PHASES"]
@@ -96,7 +97,9 @@ class MechanisticRung:
 
     def prepare(self, params: SwimmerParams, options: SolverOptions,
                 spans: tuple[float, float, float]) -> None:
-        """Any parameters and spans: the limit cycle is computed (and cached) on demand."""
+        """Spans within the documented maxima (:mod:`.spans`; ValueError naming the span
+        otherwise); the limit cycle is computed (and cached) on demand."""
+        check_spans(*spans)
 
     def start(self, params: SwimmerParams, options: SolverOptions,
               spans: tuple[float, float, float], phase: int, heading: float) -> Simulation:

@@ -69,7 +69,10 @@ class DAESolver(OutputState):
 
         def resfn(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray) -> int:
             self.stats.residual_calls += 1
-            residual(t, y, yp, r, self.params)
+            try:
+                residual(t, y, yp, r, self.params)
+            except ArithmeticError:   # never hand IDA a half-written residual: stop cleanly
+                return -1
             return 0
 
         self._nonnegative = nonnegative

@@ -463,46 +463,64 @@ def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma
                 v[r] += buf[3 + 3 * k + r] * rate
 
 
+#: chunks of swimmers per kernel call (each allocates its scratch once)
+_CHUNKS = 64
+
+
 def _step_impl(pose, phase, ueff, uphase, u, dt, nsub, tau, tau_phase, vel, aux,
-          shape):  # pragma: no cover
+               shape):  # pragma: no cover
     h = dt / nsub
     decay = np.exp(-h / tau)
     decay_phase = np.exp(-h / tau_phase)
-    for n in numba.prange(pose.shape[0]):
-        # per swimmer (thread-local under prange): swimmers never share state, so the
-        # result does not depend on the thread count
+    total = pose.shape[0]
+    chunks = min(total, _CHUNKS)
+    for chunk in numba.prange(chunks):
+        # scratch per chunk of swimmers (thread-local under prange, allocated once per chunk,
+        # not per swimmer); swimmers never share state, so the result depends neither on the
+        # thread count nor on the chunking
         buf = np.empty(vel.shape[4])
         abuf = np.empty(aux.shape[3])
         before = np.empty(3)
         after = np.empty(3)
-        ue = ueff[n].copy()
-        up = uphase[n].copy()
-        un = u[n]
-        ph = phase[n]
-        x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
-        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
-        f0 = _freq_at(aux, up, shape)
-        for _ in range(nsub):
-            for k in range(3):
-                ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
-                up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
-            f1 = _freq_at(aux, up, shape)
-            ph += 0.5 * h * (f0 + f1)
-            ph -= math.floor(ph)
-            _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
-            # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
-            th1 = th + 0.5 * h * (before[2] + after[2])
-            c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
-            x += 0.5 * h * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))
-            y += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
-            th = th1
-            f0 = f1
-            for r in range(3):
-                before[r] = after[r]
-        pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
-        phase[n] = ph
-        ueff[n] = ue
-        uphase[n] = up
+        ue = np.empty(3)
+        up = np.empty(3)
+        for n in range(chunk * total // chunks, (chunk + 1) * total // chunks):
+            _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_phase,
+                          vel, aux, shape, buf, abuf, before, after, ue, up)
+
+
+@numba.njit(cache=True, inline="always")
+def _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_phase, vel, aux,
+                  shape, buf, abuf, before, after, ue, up):  # pragma: no cover
+    """Advance swimmer n by nsub sub-steps of h τ (scratch arrays given)."""
+    ue[:] = ueff[n]
+    up[:] = uphase[n]
+    un = u[n]
+    ph = phase[n]
+    x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
+    _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
+    f0 = _freq_at(aux, up, shape)
+    for _ in range(nsub):
+        for k in range(3):
+            ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
+            up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
+        f1 = _freq_at(aux, up, shape)
+        ph += 0.5 * h * (f0 + f1)
+        ph -= math.floor(ph)
+        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
+        # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
+        th1 = th + 0.5 * h * (before[2] + after[2])
+        c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
+        x += 0.5 * h * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))
+        y += 0.5 * h * ((s0 * before[0] + c0 * before[1]) + (s1 * after[0] + c1 * after[1]))
+        th = th1
+        f0 = f1
+        for r in range(3):
+            before[r] = after[r]
+    pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
+    phase[n] = ph
+    ueff[n] = ue
+    uphase[n] = up
 
 
 _step = numba.njit(cache=True)(_step_impl)

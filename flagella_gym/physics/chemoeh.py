@@ -44,6 +44,7 @@ import numpy as np
 from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates
+from .rd import DRAG_FLOOR
 
 __all__ = ["NV", "HEAD", "X0", "Y0", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
            "pack_params", "residual", "algebraic_mask", "motor_mask",
@@ -108,7 +109,7 @@ def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
             g_next = y[k + NV + G]
         gss = (g_next - 2.0 * g + g_prev) / h2
         drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + n_c
-        drag = mu_a * zeta * (npl + nmi) + lam
+        drag = max(mu_a * zeta * (npl + nmi) + lam, DRAG_FLOOR)   # see rd.DRAG_FLOOR
         r[k + G] = drag * yp[k + G] - drive
         dp, dm = motor_rates(npl, nmi, drive / drag, eta, f_star, zeta, feedback)
         r[k + NP] = yp[k + NP] - dp

@@ -58,6 +58,14 @@ def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float
     return (g_next - 2.0 * g + g_prev) / (h * h)
 
 
+#: Floor of the sliding drag μa ζ n̄ + λ.  The balance drag·γ_t = drive is singular where
+#: every motor at a node has detached and there is no internal friction (λ = 0); a state on
+#: that limit (both bound fractions clipped to 0) then gives a finite, huge shear rate -- the
+#: integrator fails its step and the env ends the episode -- instead of a ZeroDivisionError
+#: inside the solver.  Everywhere else the floor changes nothing.
+DRAG_FLOOR = 1e-300
+
+
 @numba.njit(cache=True, inline="always")
 def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float, float]:
     """Moment balance at node i ≥ 1: (drive, drag) with drag·γ_t = drive."""
@@ -67,7 +75,7 @@ def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float
     g_next = y[k + NV] if i < m - 1 else 0.0
     gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
     drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
-    drag = mu_a * zeta * (npl + nmi) + lam
+    drag = max(mu_a * zeta * (npl + nmi) + lam, DRAG_FLOOR)
     return drive, drag
 
 

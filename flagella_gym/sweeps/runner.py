@@ -21,9 +21,14 @@ __all__ = ["execute", "simulate_run"]
 
 
 def simulate_run(run: Run):
-    """The run's labelled arrays (xarray.Dataset)."""
-    from ..simulation import SolverOptions, simulate
+    """The run's labelled arrays (xarray.Dataset): to ``t_end``, or with ``early_stop`` until
+    its fundamental mode has converged (:mod:`.early_stop`)."""
+    from ..simulation import Simulation, SolverOptions, simulate
     options = SolverOptions(points=run.points, rtol=run.rtol)
+    if run.early_stop:
+        from .early_stop import run_until_converged
+        return run_until_converged(Simulation(run.model, run.parameters(), options),
+                                   run.t_end, run.save_every)
     return simulate(run.model, run.parameters(), run.t_end, options=options,
                     save_every=run.save_every)
 
@@ -52,6 +57,8 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
         record["status"] = ds.attrs["status"]
         record["failure_reason"] = ds.attrs.get("failure_reason", "")
         record["t_reached"] = float(ds["time"].values[-1])
+        if run.early_stop:
+            record["early_stop_time"] = float(ds.attrs["early_stop_time"])
         record["measures"], fm = _measures(ds)
         record["solver_steps"] = int(ds.attrs.get("solver_steps", -1))
         _write_outputs(store, run, ds, fm)

@@ -8,6 +8,7 @@ TOML layout (``flagella-gym sweep SPEC.toml``)::
     rtol = 1e-6             # optional
     save_every = 0.01       # optional: output interval, τ
     output = "mode"         # optional: "mode" (fundamental mode + measures) or "arrays"
+    early_stop = false      # optional: stop a run once its mode has converged (sweeps/early_stop.py)
     [grid]                  # lists; every combination is one run
     mu = [100.0]
     mu_a = [1000.0, 2000.0]
@@ -54,16 +55,23 @@ class Run:
     rtol: float
     save_every: float
     output: str
+    early_stop: bool = False
 
     @property
     def run_id(self) -> str:
-        text = json.dumps(asdict(self), sort_keys=True)
+        fields = asdict(self)
+        if not self.early_stop:        # the ids of runs without it stay what they were
+            del fields["early_stop"]
+        text = json.dumps(fields, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def record_stub(self) -> dict[str, Any]:
         """The fields every record of this run starts with: id, model, parameters, settings."""
-        return {"run_id": self.run_id, "model": self.model, **self.params, "t_end": self.t_end,
+        stub = {"run_id": self.run_id, "model": self.model, **self.params, "t_end": self.t_end,
                 "points": self.points, "rtol": self.rtol, "save_every": self.save_every}
+        if self.early_stop:
+            stub["early_stop"] = True
+        return stub
 
     def parameters(self) -> MotorParams | SwimmerParams:
         """The validated parameter object of this run."""
@@ -82,6 +90,7 @@ class SweepSpec:
     rtol: float = 1e-6
     save_every: float = 0.01
     output: str = "mode"
+    early_stop: bool = False
 
     def __post_init__(self):
         model = get_model(self.model)       # ValueError naming the registered models
@@ -92,6 +101,8 @@ class SweepSpec:
             raise ValueError(f"points must be an integer in [5, inf), got {self.points!r}")
         if self.output not in OUTPUTS:
             raise ValueError(f"output must be one of {OUTPUTS}, got {self.output!r}")
+        if not isinstance(self.early_stop, bool):
+            raise ValueError(f"early_stop must be true or false, got {self.early_stop!r}")
         for name, values in self.grid.items():
             if name not in GRID_NAMES:
                 raise ValueError(f"grid: unknown parameter {name!r}; valid: {GRID_NAMES}")
@@ -117,7 +128,8 @@ class SweepSpec:
         for values in itertools.product(*(self.grid[n] for n in names)):
             params = {**self.fixed, **{n: float(v) for n, v in zip(names, values)}}
             out.append(Run(self.model, params, float(self.t_end), self.points,
-                           float(self.rtol), float(self.save_every), self.output))
+                           float(self.rtol), float(self.save_every), self.output,
+                           self.early_stop))
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -148,7 +160,7 @@ def load_spec(source: str) -> SweepSpec:
     except OSError as exc:
         raise ValueError(f"SPEC {source!r}: {exc.strerror}") from None
     unknown = set(data) - {"model", "t_end", "grid", "fixed", "points", "rtol", "save_every",
-                           "output"}
+                           "output", "early_stop"}
     if unknown:
         raise ValueError(f"spec: unknown keys {sorted(unknown)}")
     for key in ("model", "t_end", "grid"):
