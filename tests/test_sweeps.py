@@ -208,3 +208,36 @@ def test_first_mode_files_load(tmp_path):
     loaded = load_mode(str(tmp_path / "m.csv"))
     np.testing.assert_allclose(loaded.mode, mode)
     assert isinstance(loaded, ModeData)
+
+
+def test_early_stop_cuts_a_converged_run_short_and_keeps_its_mode(tmp_path):
+    """Opt-in early stop: a beating paper-grid run stops once its mode has converged; it is
+    the 100 τ run's trajectory cut short, its mode has R² ≥ 0.999 against the 100 τ run's, and
+    runs without it keep their ids (the hash of the fields they always had)."""
+    import dataclasses
+    import hashlib
+
+    from flagella_gym.analysis.modes import r_squared
+    from flagella_gym.analysis.summary import summarize_with_mode
+    from flagella_gym.sweeps.runner import simulate_run
+    params = {"mu": 100.0, "mu_a": 2000.0, "eta": 0.34, "zeta": 0.6}
+    full = Run("rd", params, 100.0, 51, 1e-6, 0.01, "mode")
+    stop = dataclasses.replace(full, early_stop=True)
+    fields = {k: v for k, v in dataclasses.asdict(full).items() if k != "early_stop"}
+    assert full.run_id == hashlib.sha256(json.dumps(fields, sort_keys=True).encode()
+                                         ).hexdigest()[:16] != stop.run_id
+    ds_full, ds_stop = simulate_run(full), simulate_run(stop)
+    t_stop = ds_stop.attrs["early_stop_time"]
+    assert 40.0 <= t_stop < 100.0 and ds_stop["time"].values[-1] == pytest.approx(t_stop)
+    # the same trajectory (output times rebuilt per piece agree to rounding)
+    prefix = ds_full["gamma"].sel(time=ds_stop["time"].values, method="nearest")
+    np.testing.assert_allclose(ds_stop["gamma"].values, prefix.values, rtol=1e-7, atol=1e-9)
+    _, fm_full = summarize_with_mode(ds_full)
+    _, fm_stop = summarize_with_mode(ds_stop)
+    assert r_squared(fm_full.mode, fm_stop.mode) >= 0.999
+    assert fm_stop.frequency == pytest.approx(fm_full.frequency, rel=0.01)
+    # and through a spec file
+    spec = tmp_path / "s.toml"
+    spec.write_text('model = "rd"\nt_end = 100.0\nearly_stop = true\n[grid]\nmu = [100.0]\n'
+                    'mu_a = [2000.0]\neta = [0.34]\nzeta = [0.6]\n')
+    assert all(r.early_stop for r in load_spec(str(spec)).runs())

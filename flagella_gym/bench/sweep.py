@@ -63,8 +63,10 @@ def early_stop_effect(sample: int = 12, seed: int = 1,
                 r2.append(r_squared(full.mode(a.run_id)["mode"], stop.mode(b.run_id)["mode"]))
             except FileNotFoundError:   # no beat: no mode on either side
                 continue
+        # a run that went to t_end has early_stop_time NaN (None in its JSON record)
         stopped = [r["early_stop_time"] for r in stop_records
-                   if np.isfinite(r.get("early_stop_time", np.nan))]
+                   if r.get("early_stop_time") is not None
+                   and np.isfinite(r["early_stop_time"])]
     out.update(cost_ratio=stop_s / full_s, worker_s_per_run=full_s / sample,
                worker_s_per_run_early_stop=stop_s / sample, stopped_runs=len(stopped),
                mean_stop_time=float(np.mean(stopped)) if stopped else None,

@@ -6,8 +6,9 @@ limit cycle long before.  With ``early_stop = true`` in a spec (off by default: 
 every :data:`CHECK_EVERY` τ -- and after each piece the fundamental mode of the run so far
 (second half, as the final analysis takes it) is compared with the previous piece's: the run
 stops when R² between them ≥ :data:`R2_CONVERGED` and the frequencies agree to
-:data:`FREQUENCY_TOLERANCE` (relative).  The pieces are the full run's prefix bit for bit (the
-integrator's steps do not depend on output times), so a stopped run is the 100 τ run cut short.
+:data:`FREQUENCY_TOLERANCE` (relative).  The integrator's steps do not depend on output times, so a
+stopped run is the 100 τ run's trajectory cut short (its outputs agree to rounding: each
+piece rebuilds its output times from its own start).
 A run without a beat, or one that fails, goes on as it would (or stops with its failure).
 """
 
