@@ -274,7 +274,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     env_kwargs = dict(base.env_kwargs)
     if args.model:
         env_kwargs["model"] = args.model
-    changes = {"env_kwargs": env_kwargs, **{k: v for k, v in (
+    # the array vector env is the phase rung's; a mechanistic rung trains on workers
+    vector_env = base.vector_env and env_kwargs.get("model") == "phase"
+    changes = {"env_kwargs": env_kwargs, "vector_env": vector_env, **{k: v for k, v in (
         ("total_timesteps", args.timesteps), ("n_envs", args.n_envs), ("seed", args.seed),
         ("algorithm", args.algorithm), ("warm_start_episodes", args.warm_start))
         if v is not None}}
@@ -526,7 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "SubprocVecEnv workers (shipped: 64 phase swimmers in one vector env)")
     tr.add_argument("--seed", type=int)
     tr.add_argument("--warm-start", type=int, metavar="EPISODES",
-                    help="scripted-controller episodes to clone before PPO (shipped: 20; 0: none)")
+                    help="scripted-controller episodes to clone before PPO (shipped: 0, from scratch)")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
 

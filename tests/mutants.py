@@ -144,9 +144,9 @@ def recording_unflipped():
 
 def success_bonus_wide():
     from flagella_gym.envs import chemotaxis
-    def term(self, after):
-        return self.field_kind != "linear" and self._distance(after["head"]) < 2 * self.source_radius
-    chemotaxis.ChemotaxisEnv._terminated = term
+    def term(self, idx, heads):
+        return self.distance(idx, heads) < 2 * self.source_radius
+    chemotaxis.ChemotaxisTask.terminated = term
 
 
 def energy_per_step():
@@ -161,8 +161,11 @@ def energy_per_step():
 
 def gaussian_width_distance():
     from flagella_gym.envs import chemotaxis
-    orig = chemotaxis.GaussianBlob
-    chemotaxis.GaussianBlob = lambda source, width: orig(source=source, width=2 * width)
+    orig = chemotaxis.ChemotaxisTask.reset
+    def reset(self, idx, heads, headings, rngs):
+        orig(self, idx, heads, headings, rngs)
+        self.width[idx] *= 2
+    chemotaxis.ChemotaxisTask.reset = reset
 
 
 def refinement_stands_still():

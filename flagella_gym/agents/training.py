@@ -185,7 +185,10 @@ def _write_config(config: TrainConfig, folder: str) -> None:
     if os.path.exists(path):
         with open(path) as f:
             previous = json.load(f)
-        if previous != data:
+        previous.pop("rungs", None)
+        # a folder written before a field existed holds that field's default
+        previous = asdict(TrainConfig(**previous))
+        if previous != {k: v for k, v in data.items() if k != "rungs"}:
             raise ValueError(f"folder {folder!r} holds a run with a different config; "
                              "use another folder")
         return

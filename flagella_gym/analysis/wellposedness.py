@@ -45,7 +45,7 @@ BEAT_AMPLITUDE = 0.05
 STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5))
 STRESS_INTERVALS = (0.05, 0.5, 5.0)
 #: simulated τ per switching test (chemoEH costs more per τ)
-STRESS_TAU = {"decoupled": 50.0, "chemoeh": 20.0}
+STRESS_TAU = {"decoupled": 50.0, "chemoeh": 5.0}
 
 
 def _base():

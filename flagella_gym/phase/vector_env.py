@@ -30,6 +30,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..envs.base import OBS_BOUND
 from ..envs.rungs import START_PHASES, get_rung
 from ..envs.task import head_of, physical_controls, planar_norm
 from ..models.bodies import rigid_to_lab
@@ -157,12 +158,13 @@ class PhaseVectorEnv(VectorEnv):
             parts.append(self._action[idx])
         heads, _ = self._heads(idx)
         parts.append(self.task.extra_obs(idx, heads, [self._rngs[i] for i in idx]))
-        return np.clip(np.concatenate(parts, axis=1), -5.0, 5.0).astype(np.float32)
+        return np.clip(np.concatenate(parts, axis=1), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _info(self, idx: np.ndarray) -> dict:
         """The single envs' info entries of swimmers ``idx`` (each (k, ...))."""
         heads, headings = self._heads(idx)
         c = self._controls[idx]
+        # time: minus the start time 0.0, as the single env subtracts its _t0
         return {"head_position": heads, "heading": headings, "time": self.swimmers.t[idx] - 0.0,
                 "mu_a": c[:, 0], "sp": c[:, 1], "curvature": c[:, 2],
                 "solver_failed": np.zeros(len(idx), bool),

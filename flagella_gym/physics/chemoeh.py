@@ -109,7 +109,9 @@ def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
             g_next = y[k + NV + G]
         gss = (g_next - 2.0 * g + g_prev) / h2
         drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + n_c
-        drag = max(mu_a * zeta * (npl + nmi) + lam, DRAG_FLOOR)   # see rd.DRAG_FLOOR
+        drag = mu_a * zeta * (npl + nmi) + lam
+        if drag == 0.0:   # the singular limit, see rd.DRAG_FLOOR
+            drag = DRAG_FLOOR
         r[k + G] = drag * yp[k + G] - drive
         dp, dm = motor_rates(npl, nmi, drive / drag, eta, f_star, zeta, feedback)
         r[k + NP] = yp[k + NP] - dp

@@ -58,11 +58,12 @@ def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float
     return (g_next - 2.0 * g + g_prev) / (h * h)
 
 
-#: Floor of the sliding drag μa ζ n̄ + λ.  The balance drag·γ_t = drive is singular where
-#: every motor at a node has detached and there is no internal friction (λ = 0); a state on
-#: that limit (both bound fractions clipped to 0) then gives a finite, huge shear rate -- the
-#: integrator fails its step and the env ends the episode -- instead of a ZeroDivisionError
-#: inside the solver.  Everywhere else the floor changes nothing.
+#: Stand-in for a sliding drag μa ζ n̄ + λ of exactly 0.  The balance drag·γ_t = drive is
+#: singular where every motor at a node has detached and there is no internal friction
+#: (λ = 0); a state on that limit (both bound fractions clipped to 0) then gives a finite, huge
+#: shear rate -- the integrator fails its step and the env ends the episode -- instead of a
+#: ZeroDivisionError inside the solver.  Any other drag (negative ones at Newton iterates
+#: included) is used as it is.
 DRAG_FLOOR = 1e-300
 
 
@@ -75,7 +76,9 @@ def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float
     g_next = y[k + NV] if i < m - 1 else 0.0
     gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
     drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
-    drag = max(mu_a * zeta * (npl + nmi) + lam, DRAG_FLOOR)
+    drag = mu_a * zeta * (npl + nmi) + lam
+    if drag == 0.0:
+        drag = DRAG_FLOOR
     return drive, drag
 
 

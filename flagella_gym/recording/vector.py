@@ -90,7 +90,7 @@ class VectorRecorder(gym.vector.VectorWrapper):
         mode = self.env.metadata.get("autoreset_mode")
         if mode == gym.vector.AutoresetMode.SAME_STEP and done[self.swimmers].any():
             # one row per swimmer and step: a finished episode's last step (its successor's
-            # reset state shows at the next step's row)
+            # reset state is not recorded; its first row is the next step's)
             last = done[self.swimmers]
             self._record(info["final_info"], rewards, last, centreline=False)
             self._record(info, rewards, ~last)

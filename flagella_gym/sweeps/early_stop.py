@@ -67,8 +67,10 @@ def run_until_converged(sim, t_end: float, save_every: float) -> xr.Dataset:
                 <= FREQUENCY_TOLERANCE * abs(previous.frequency)):
             out = _join(pieces)
             out.attrs["early_stop_time"] = t
+            out.attrs["t_end"] = t_end   # the run's, not the last piece's
             return out
         previous = current
     out = _join(pieces)
     out.attrs["early_stop_time"] = float("nan")
+    out.attrs["t_end"] = t_end
     return out
