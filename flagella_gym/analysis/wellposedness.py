@@ -189,10 +189,13 @@ def plot_map(data: dict, path: str) -> None:
                 ax.plot(x, y, "rx", markersize=12, markeredgewidth=2)
             elif not r["beats"]:
                 ax.plot(x, y, "wo", markersize=6, markerfacecolor="none")
-        ax.set_xticks(range(len(mus)), [f"{m / base:.2g}" for m in mus])
+        ax.set_xticks(range(len(mus)), [f"{m / base:.2g}" for m in mus], rotation=45)
         ax.set_yticks(range(len(cs)), [f"{c:g}" for c in cs])
-        ax.set(xlabel="μa / μa,base", ylabel="C", title=f"{model}, Sp = {sp:g}")
+        ax.set(xlabel="μa / μa,base", title=f"{model}, Sp = {sp:g}")
+        if ax is axes[0][0]:
+            ax.set_ylabel("C")
     fig.colorbar(mesh, ax=axes[0].tolist(), label="log10 worker s per τ")
-    fig.suptitle("constant controls: cost; × solver failure, ○ no beat", fontsize=9)
+    fig.suptitle("constant controls: cost (the first run of each sweep includes compiling); "
+                 "× solver failure, ○ no beat", fontsize=9)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
