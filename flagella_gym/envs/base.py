@@ -169,15 +169,16 @@ class SwimmerEnv(gym.Env):
         """Head centres (2,) at every step of the episode so far, L."""
         return list(self._path)
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self, head: np.ndarray | None = None) -> np.ndarray:
+        """The observation now; ``head`` (2,): the head centre if the caller has it."""
         f = self._sim.fields()
         parts = [f["gamma"][self._sensor_index] / 2.0]
         if self.observe_motors:
             parts += [f["n_plus"][self._sensor_index], f["n_minus"][self._sensor_index]]
         if self.observe_params:
             parts.append(self._action)
-        parts.append(self._task.extra_obs(self._ONE, self.head_state()["head"][None],
-                                          [self.np_random])[0])
+        head = self.head_state()["head"] if head is None else head
+        parts.append(self._task.extra_obs(self._ONE, head[None], [self.np_random])[0])
         obs = np.clip(np.concatenate(parts), -OBS_BOUND, OBS_BOUND).astype(np.float32)
         return obs
 
@@ -196,8 +197,8 @@ class SwimmerEnv(gym.Env):
         self._task.reset(self._ONE, start["head"][None], np.array([start["heading"]]),
                          [self.np_random])
         self._path = [start["head"]]
-        self._last_obs = self._observation()
-        return self._last_obs.copy(), self._info(self.head_state(), solver_failed=False)
+        self._last_obs = self._observation(start["head"])
+        return self._last_obs.copy(), self._info(start, solver_failed=False)
 
     def step(self, action):
         """Apply ``action``, hold it for one control interval, then observe and reward.
@@ -254,7 +255,7 @@ class SwimmerEnv(gym.Env):
         after = self.head_state()
         self._path.append(after["head"])
         reward, terms = self._reward(before, after)
-        obs = self._observation()
+        obs = self._observation(after["head"])
         if not np.all(np.isfinite(obs)):  # never hand out NaN: end the episode instead
             info = self._info(after, solver_failed=True)
             info["failure_reason"] = "non-finite observation"
