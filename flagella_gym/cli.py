@@ -335,10 +335,11 @@ def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> N
 # -- phase rung (issue 16): table building and its benchmarks -----------------------------
 def _cmd_phase_tables(args: argparse.Namespace) -> int:
     from .phase.tables import DEFAULT_TABLE, TableSpec, build_tables
+    visc = None if args.viscosity_model == "none" else args.viscosity_model
     spec = TableSpec(model=args.model, points=args.points, activity_span=args.activity_span,
                      viscosity_span=args.viscosity_span, max_curvature=args.max_curvature,
                      n_activity=args.n_activity, n_asymmetry=args.n_asymmetry,
-                     n_viscosity=args.n_viscosity, phases=args.phases)
+                     n_viscosity=args.n_viscosity, phases=args.phases, viscosity_model=visc)
     out = str(DEFAULT_TABLE) if args.ship else args.out
     _emit(build_tables(spec, args.store, out, scheduler=args.scheduler, workers=args.workers,
                        progress=not args.no_progress,
@@ -396,18 +397,22 @@ def _add_wellposedness_parser(sub) -> None:
 
 def _add_phase_parsers(sub, bench_kinds) -> None:
     """``phase-tables`` and ``bench fidelity`` / ``bench phase`` (kept apart from the rest)."""
-    from .phase.tables import TableSpec
-    d = TableSpec.__dataclass_fields__
+    from .phase.tables import default_spec
+    d = default_spec()   # the defaults build the shipped table
     pt = sub.add_parser("phase-tables", help="build the phase model's limit-cycle tables "
                         "(Dask, resumable per grid point)")
     pt.add_argument("--store", required=True, help="sweep store folder (resumes if present)")
     pt.add_argument("--out", help="table file (.npz; default: the cache folder)")
     pt.add_argument("--ship", action="store_true", help="write the package's shipped table")
-    pt.add_argument("--model", choices=("decoupled", "chemoeh"), default=d["model"].default)
+    pt.add_argument("--model", choices=("decoupled", "chemoeh"), default=d.model)
+    pt.add_argument("--viscosity-model", choices=("chemoeh", "decoupled", "none"),
+                    default=d.viscosity_model or "none",
+                    help="model of the viscosity axis' change with Sp (none: a table whose "
+                    "viscosity axis is the table model's own; with --n-viscosity 1, no axis)")
     for name in ("points", "n_activity", "n_asymmetry", "n_viscosity", "phases"):
-        pt.add_argument("--" + name.replace("_", "-"), type=int, default=d[name].default)
+        pt.add_argument("--" + name.replace("_", "-"), type=int, default=getattr(d, name))
     for name in ("activity_span", "viscosity_span", "max_curvature"):
-        pt.add_argument("--" + name.replace("_", "-"), type=float, default=d[name].default)
+        pt.add_argument("--" + name.replace("_", "-"), type=float, default=getattr(d, name))
     pt.add_argument("--workers", type=int, default=1, help="worker processes")
     pt.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     pt.add_argument("--no-progress", action="store_true")

@@ -12,6 +12,12 @@ Fidelity (worst case over the cases run, never the mean):
    end-position error relative to the start over the path length, and heading error;
 3. the same for the first ``chemoeh_sequences`` seeds against chemoEH, beside the
    decoupled-vs-chemoEH gap;
+   (the decoupled model does not depend on Sp: sequences 2-3 switch activity and asymmetry
+   only, as before the viscosity axis existed)
+3b. with a viscosity axis (``TableSpec.viscosity_model``): constant controls at cell centres
+   (a, c) × v ∈ {-1, -0.5, 0.5, 1} against chemoEH (speed, turning, γ R²), the same cells at
+   v = 0 against chemoEH (the decoupled-vs-chemoEH gap the axis carries), and the first
+   ``chemoeh_sequences`` seeds with all three axes switched, against chemoEH;
 4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid);
 5. statistics over the sequences, not path by path (what a rung that cannot follow each path
    can still get right): mean path length and net displacement, and the spread of the heading
@@ -60,8 +66,25 @@ def _start(seed: int) -> tuple[int, float]:
     return int(rng.integers(16)), float(rng.uniform(-np.pi, np.pi))
 
 
-def _sequences(tables, seeds, hold, duration, model, log, reference=None) -> list[dict]:
-    axes = tuple(n > 1 for n in tables.velocity.shape[:3])
+#: controls switched by the sequences against the decoupled model (it does not depend on Sp)
+PLANE = (True, True, False)
+
+
+def _axes(tables: PhaseTables, use: tuple[bool, bool, bool] = PLANE) -> tuple[bool, ...]:
+    """The table's axes (activity, asymmetry, viscosity) with more than one point, among
+    ``use``."""
+    return tuple(bool(n > 1 and u) for n, u in zip(tables.velocity.shape[:3], use))
+
+
+def _viscosity_controls(tables: PhaseTables) -> list[np.ndarray]:
+    """Three cell centres (a, c) (middle, two corners) × v ∈ {-1, -0.5, 0.5, 1}."""
+    cells = [u[:2] for u in _offgrid_controls(tables)]
+    return [np.array([*cells[k], v]) for k in (4, 2, 3) for v in (-1.0, -0.5, 0.5, 1.0)]
+
+
+def _sequences(tables, seeds, hold, duration, model, log, reference=None,
+               use: tuple[bool, bool, bool] = PLANE) -> list[dict]:
+    axes = _axes(tables, use)
     steps = round(duration / hold)
     out = []
     for i, sd in enumerate(seeds):
@@ -150,7 +173,7 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
                                "path_rel_err": max(r["path_rel_err"] for r in long),
                                "heading_err": max(r["heading_err"] for r in long)}
     if self_delay:
-        axes = tuple(n > 1 for n in tables.velocity.shape[:3])
+        axes = _axes(tables)
         gaps = []
         for sd, r in zip(seeds, seq):
             snap, heading = _start(sd)
@@ -173,10 +196,40 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
             "heading_err": max(r["heading_err"] for r in ch),
             "decoupled_path_rel_err": max(g[0] for g in gaps),
             "decoupled_heading_err": max(g[1] for g in gaps)}
+    if tables.spec.viscosity_model and chemoeh_sequences:
+        report["viscosity"] = _viscosity_report(tables, seeds[:chemoeh_sequences], hold,
+                                                duration, log)
     log(f"worst: speed {report['speed_rel_err']:.4f}, turning {report['turn_rate_err']:.5f} "
         f"rad/τ, γ R² {report['gamma_r2']:.5f}, path {report['path_rel_err']:.3f}, heading "
         f"{report['heading_err']:.3f} rad")
     return report
+
+
+def _viscosity_report(tables: PhaseTables, seeds: list[int], hold: float, duration: float,
+                      log: Callable[[str], None]) -> dict:
+    """Section 3b of the module docstring: worst cases over the constant cases off v = 0, the
+    same cells at v = 0 (the gap), and the three-axis sequences against chemoEH."""
+    model = tables.spec.viscosity_model
+    const = [F.constant_case(tables, u, model=model) for u in _viscosity_controls(tables)]
+    at_zero = [F.constant_case(tables, np.array([*u[:2], 0.0]), model=model)
+               for u in _viscosity_controls(tables)[::4]]
+    for r in const + at_zero:
+        log(f"  {model} constant u={np.round(r['u'], 3).tolist()}: speed {r['speed']:.5f} vs "
+            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
+            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    seq = _sequences(tables, seeds, hold, duration, model, log, use=(True, True, True))
+
+    def worst(rows: list[dict]) -> dict:
+        turning = [r["turn_rate_rel_err"] for r in rows if abs(r["turn_rate"]) >= 0.01]
+        return {"speed_rel_err": max(r["speed_rel_err"] for r in rows),
+                "turn_rate_err": max(r["turn_rate_err"] for r in rows),
+                "turn_rate_rel_err": max(turning) if turning else None,
+                "gamma_r2": min(r["gamma_r2"] for r in rows)}
+
+    return {"model": model, **worst(const), "at_v0": worst(at_zero),
+            "path_rel_err": max(r["path_rel_err"] for r in seq),
+            "heading_err": max(r["heading_err"] for r in seq),
+            "constant": const, "constant_v0": at_zero}
 
 
 def run_phase_speed_bench(swimmers: int = 1024, dt: float = 0.5, table: str | None = None,

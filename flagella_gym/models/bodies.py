@@ -54,6 +54,10 @@ class FixedFrame:
     def to_lab(self, fields: dict[str, np.ndarray], poses: np.ndarray) -> dict[str, np.ndarray]:
         return fields
 
+    def head_frame_velocity(self, solver: Integrator) -> np.ndarray:
+        """The head frame does not move: (0, 0, 0)."""
+        return np.zeros(3)
+
     def place(self, state, rate, pose, to):
         return state.copy(), rate.copy(), np.array(to, dtype=float)
 
@@ -86,6 +90,13 @@ class PoseInState(FixedFrame):
 
     def pose(self, y: np.ndarray) -> np.ndarray:
         return np.array([y[i] for i in self.index])
+
+    def head_frame_velocity(self, solver: Integrator) -> np.ndarray:
+        """(U_x, U_y, Ω) of the base in the head frame from the pose's rates in y', (3,)."""
+        ix, iy, it = self.index
+        y, yp = solver.y, solver.yp
+        c, s = np.cos(y[it]), np.sin(y[it])
+        return np.array([c * yp[ix] + s * yp[iy], -s * yp[ix] + c * yp[iy], yp[it]])
 
     def place(self, state, rate, pose, to):
         """Rigid motion of the whole swimmer: internal forces and shear are frame-invariant;
@@ -130,6 +141,10 @@ class RigidBody:
     def velocity(self, solver: Integrator, y: np.ndarray) -> np.ndarray:
         """Head-frame (U_x, U_y, Ω) for the RD state y (3m,)."""
         return body_velocity(y, solver.params, self.coefficients)
+
+    def head_frame_velocity(self, solver: Integrator) -> np.ndarray:
+        """Head-frame (U_x, U_y, Ω) of the current RD state, (3,)."""
+        return np.asarray(self.velocity(solver, solver.y), float)
 
     def advance(self, solver: Integrator, t: float) -> None:
         if self.cache is None or self.cache[0] != solver.t:

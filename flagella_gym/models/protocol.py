@@ -47,6 +47,9 @@ class Integrator(Protocol):
     @property
     def y(self) -> np.ndarray: ...
 
+    @property
+    def yp(self) -> np.ndarray: ...
+
     def advance(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
 
 
@@ -76,6 +79,10 @@ class Body(Protocol):
     def to_lab(self, fields: dict[str, np.ndarray], poses: np.ndarray) -> dict[str, np.ndarray]:
         """The model's fields (arrays (n_t, m) and (n_t,)) in the lab frame, with ``theta``,
         ``x``, ``y``, ``x0``, ``y0``, ``theta0`` where the body swims; ``poses`` (n_t, 3)."""
+
+    def head_frame_velocity(self, solver: Integrator) -> np.ndarray:
+        """Velocity (U_x, U_y, Ω) (3,) of the base in the head frame (L/τ, rad/τ) at the
+        integrator's current state (the phase rung tabulates it along limit cycles)."""
 
     def place(self, state: np.ndarray, rate: np.ndarray, pose: np.ndarray,
               to: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ from ..models.bodies import rigid_to_lab
 from ..parameters import SwimmerParams
 from ..simulation import SolverOptions
 from .swimmer import PhaseSwimmers
-from .tables import PhaseTables, TableSpec, tables_for
+from .tables import PhaseTables, default_spec, tables_for
 
 __all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot", "centreline"]
 
@@ -114,11 +114,12 @@ class PhaseRung:
     def tables(self, params: SwimmerParams, options: SolverOptions,
                spans: tuple[float, float, float]) -> PhaseTables:
         """The table for an env at ``params``, ``options`` and ``spans`` (activity_span,
-        viscosity_span, max_curvature); StaleTableError (a ValueError) saying what to run if
-        none serves."""
-        spec = TableSpec(params=params, points=options.points, rtol=options.rtol,
-                         activity_span=spans[0], viscosity_span=spans[1],
-                         max_curvature=spans[2])
+        viscosity_span, max_curvature), with the shipped table's chemoEH viscosity axis
+        (:func:`~.tables.default_spec`); StaleTableError (a ValueError) saying what to run if
+        none serves (e.g. a viscosity_span wider than the table's)."""
+        spec = default_spec(params=params, points=options.points, rtol=options.rtol,
+                            activity_span=spans[0], viscosity_span=spans[1],
+                            max_curvature=spans[2])
         if spec.key() not in self._tables:
             self._tables[spec.key()] = tables_for(spec)
         return self._tables[spec.key()]

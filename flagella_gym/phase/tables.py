@@ -26,6 +26,18 @@ C = max_curvature·c, Sp = Sp_base·viscosity_span^v for a, c, v on equally spac
 [-1, 1] (odd counts, so the base control is a grid point).  A viscosity axis of one point means
 the table does not depend on Sp (exact for the decoupled model, whose drag all scales with Sp⁴).
 
+Viscosity axis (``viscosity_model``, e.g. "chemoeh"): the decoupled beat does not depend on Sp,
+so the Sp dependence comes from the viscosity model's limit cycles.  A grid point (a, c, v ≠ 0)
+holds the table model's cycle at (a, c, 0) plus the viscosity model's change from Sp_base to
+Sp(v) at (a, c): X(a, c, v) = X_model(a, c, 0) + X_visc(a, c, v) − X_visc(a, c, 0) for the
+phase-aligned velocity and field series, T(a, c, v) = T_model(a, c, 0)·T_visc(a, c, v) /
+T_visc(a, c, 0).  The slice v = 0 is the table model's alone (bit for bit the table without a
+viscosity axis), the table is continuous across v = 0, and the viscosity *effect* is the
+viscosity model's; the gap between the two models at Sp_base (decoupled vs chemoEH: 3.5 % of the
+speed at the base control) is carried along the whole axis (docs/phase-model.md).  The
+viscosity model's cycles at v = 0 are *reference points* of the build (index (i, j, -1)), not
+grid points.
+
 Building: one record per grid point in a sweep store (:mod:`flagella_gym.sweeps.store`) through
 Dask (:func:`build_tables`, resumable: a killed build recomputes only the points without a
 record), then assembled into one ``.npz`` with a JSON header (spec, format, key).  Loading checks
@@ -72,8 +84,10 @@ __all__ = [
 #: bump when the stored layout or the way tables are computed changes
 FORMAT = 4
 DATA_DIR = Path(__file__).parent / "data"
-DEFAULT_TABLE = DATA_DIR / "bull-sperm-decoupled.npz"
+DEFAULT_TABLE = DATA_DIR / "bull-sperm.npz"
 _POINT_MODELS = ("decoupled", "chemoeh")
+#: viscosity index of a build's reference points (the viscosity model at v = 0; module docstring)
+REFERENCE = -1
 OVERSAMPLE = 4  # samples per stored phase while building (anti-aliasing; see build_point)
 
 
@@ -100,7 +114,12 @@ class TableSpec:
             (activity, asymmetry, viscosity), measured from step responses of the decoupled
             model (docs/phase-model.md); the isochron calibration below is made with them.
         switch_time: τ after a switch from the base cycle at which the isochron offset of
-            each cycle is measured (0: no calibration, phases aligned by the mode only).
+            each cycle is measured (0: no calibration, phases aligned by the mode only).  The
+            switches run in the model of the point (``point_model``), from that model's base
+            cycle.
+        viscosity_model: None, or the model ("chemoeh") whose change with Sp makes the grid
+            points with v ≠ 0 (module docstring); needs n_viscosity > 1.  Part of the key
+            only when set (tables without it keep their keys).
     """
 
     model: str = "decoupled"
@@ -118,10 +137,19 @@ class TableSpec:
     relaxation: tuple[float, float, float] = (0.3, 0.5, 1.0)
     phase_relaxation: tuple[float, float, float] = (0.3, 0.5, 1.0)
     switch_time: float = 24.0
+    viscosity_model: str | None = None
 
     def __post_init__(self) -> None:
         if self.model not in _POINT_MODELS:
             raise ValueError(f"model must be one of {_POINT_MODELS}, got {self.model!r}")
+        if self.viscosity_model is not None:
+            if self.viscosity_model not in _POINT_MODELS or self.viscosity_model == self.model:
+                raise ValueError(f"viscosity_model must be None or one of {_POINT_MODELS} "
+                                 f"other than model {self.model!r}, got "
+                                 f"{self.viscosity_model!r}")
+            if self.n_viscosity == 1:
+                raise ValueError("viscosity_model needs a viscosity axis: n_viscosity must be "
+                                 "an odd integer in [3, inf), got 1")
         if not isinstance(self.params, SwimmerParams):
             raise ValueError(f"params must be SwimmerParams, got {type(self.params).__name__}")
         check_range("activity_span", self.activity_span, low=1.0, low_open=True)
@@ -153,6 +181,11 @@ class TableSpec:
         return tuple(np.linspace(-1.0, 1.0, n) if n > 1 else np.zeros(1)
                      for n in (self.n_activity, self.n_asymmetry, self.n_viscosity))
 
+    def point_model(self, v: float) -> str:
+        """The model whose limit cycle is computed at viscosity coordinate v: the
+        viscosity model off v = 0 (when set), the table's model otherwise."""
+        return self.viscosity_model if self.viscosity_model and v != 0 else self.model
+
     def point_params(self, a: float, c: float, v: float) -> SwimmerParams:
         """Swimmer parameters at normalised control (a, c, v) (the env's action map)."""
         p = self.params
@@ -164,6 +197,8 @@ class TableSpec:
         d = dataclasses.asdict(self)
         d["params"] = self.params.as_dict()
         d["relaxation"], d["phase_relaxation"] = list(self.relaxation), list(self.phase_relaxation)
+        if d["viscosity_model"] is None:
+            del d["viscosity_model"]   # keys of tables without a viscosity model unchanged
         return d
 
     @classmethod
@@ -187,23 +222,28 @@ def _default_params() -> SwimmerParams:
     return default_params()
 
 
-def default_spec() -> TableSpec:
-    """The spec of the shipped table (bull sperm, Sp = 1, the env's default spans)."""
-    return TableSpec()
+def default_spec(**changes) -> TableSpec:
+    """The spec of the shipped table (bull sperm, the env's default spans; viscosity axis
+    v = -1, 0, 1 from chemoEH), with ``changes`` (e.g. the env's parameters and spans)."""
+    return TableSpec(**{"n_viscosity": 3, "viscosity_model": "chemoeh", **changes})
 
 
 # -- one grid point ----------------------------------------------------------------------
-def build_point(spec: TableSpec, a: float, c: float, v: float) -> dict[str, np.ndarray]:
-    """Sample the limit cycle at normalised control (a, c, v) over one period.
+def build_point(spec: TableSpec, a: float, c: float, v: float, *,
+                model: str | None = None, switches: bool = True) -> dict[str, np.ndarray]:
+    """Sample the limit cycle of ``model`` (default: ``spec.point_model(v)``) at normalised
+    control (a, c, v) over one period.
 
     Returns arrays in the cycle's own phase (φ' = 0 at its cached snapshot 0): ``velocity``
     (M, 3), ``gamma``, ``n_plus``, ``n_minus`` (M, m), ``period`` (), ``mode`` (m,) complex
-    fundamental Fourier mode of γ over φ' (used to align phases across cycles).
+    fundamental Fourier mode of γ over φ' (used to align phases across cycles), and (with
+    ``switches``) the isochron calibration's ``switch_gamma`` and ``switch_start`` (S, m).
     """
     from ..envs.limit_cycle import limit_cycle
     from ..simulation import Simulation
+    model = model or spec.point_model(v)
     params = spec.point_params(a, c, v)
-    cycle = limit_cycle(spec.model, params, spec.options(), settle=spec.settle)
+    cycle = limit_cycle(model, params, spec.options(), settle=spec.settle)
     period = _refined_period(Simulation.restore(cycle.snapshots[0]), cycle.period)
     sim = Simulation.restore(cycle.snapshots[0])
     t0, m = sim.t, spec.points
@@ -215,15 +255,17 @@ def build_point(spec: TableSpec, a: float, c: float, v: float) -> dict[str, np.n
     for j in range(fine):
         if j:
             sim.advance(t0 + j * period / fine)
-        velocity[j] = _head_frame_velocity(sim)
+        velocity[j] = sim.body.head_frame_velocity(sim.solver)
         f = sim.fields()
         for k in fields:
             fields[k][j] = f[k]
     out = {k: _low_pass(x, spec.phases) for k, x in (("velocity", velocity), *fields.items())}
     phase = np.exp(-2j * np.pi * np.arange(spec.phases) / spec.phases)
     mode = phase @ out["gamma"] / spec.phases
+    landed, start = (_switch_responses(spec, params, model) if switches
+                     else (np.zeros((0, m)), np.zeros((0, m))))
     return {**out, "period": np.array(period), "cycle_period": np.array(cycle.period),
-            "mode": mode, "switch_gamma": _switch_responses(spec, params)}
+            "mode": mode, "switch_gamma": landed, "switch_start": start}
 
 
 #: base-cycle snapshots the isochron calibration switches from (half a period: the beat's
@@ -231,21 +273,26 @@ def build_point(spec: TableSpec, a: float, c: float, v: float) -> dict[str, np.n
 SWITCH_SNAPSHOTS = (0, 2, 4, 6)
 
 
-def _switch_responses(spec: TableSpec, params: SwimmerParams) -> np.ndarray:
-    """γ (S, m) ``switch_time`` τ after switching the base cycle's snapshots SWITCH_SNAPSHOTS
-    to ``params`` (empty without calibration)."""
+def _switch_responses(spec: TableSpec, params: SwimmerParams,
+                      model: str) -> tuple[np.ndarray, np.ndarray]:
+    """γ (S, m) ``switch_time`` τ after switching ``model``'s base-cycle snapshots
+    SWITCH_SNAPSHOTS to ``params``, and γ (S, m) of those snapshots at the switch -- empty
+    (0, m) for the table's own model, whose snapshot k is φ = k/16 by the phase convention
+    (both empty without calibration)."""
     from ..envs.limit_cycle import limit_cycle
     from ..simulation import Simulation
+    empty = np.zeros((0, spec.points))
     if spec.switch_time == 0:
-        return np.zeros((0, spec.points))
-    base = limit_cycle(spec.model, spec.params, spec.options(), settle=spec.settle)
-    out = []
+        return empty, empty
+    base = limit_cycle(model, spec.params, spec.options(), settle=spec.settle)
+    out, start = [], []
     for k in SWITCH_SNAPSHOTS:
         sim = Simulation.restore(base.snapshots[k])
+        start.append(sim.fields()["gamma"])
         sim.set_params(params)
         sim.advance(sim.t + spec.switch_time)
         out.append(sim.fields()["gamma"])
-    return np.array(out)
+    return np.array(out), (empty if model == spec.model else np.array(start))
 
 
 def _refined_period(sim, estimate: float, window: float = 0.08, samples: int = 81) -> float:
@@ -279,18 +326,6 @@ def _low_pass(samples: np.ndarray, phases: int) -> np.ndarray:
     return np.fft.irfft(keep * phases, n=phases, axis=0)
 
 
-def _head_frame_velocity(sim) -> np.ndarray:
-    """(U_x, U_y, Ω) of the base in the head frame, shape (3,)."""
-    if sim.model == "decoupled":
-        return np.asarray(sim.body.velocity(sim.solver, sim.state[0]), float)
-    from ..physics import chemoeh
-    y, yp = sim.state
-    th = y[chemoeh.THETA0]
-    vx, vy = yp[chemoeh.X0], yp[chemoeh.Y0]
-    return np.array([math.cos(th) * vx + math.sin(th) * vy,
-                     -math.sin(th) * vx + math.cos(th) * vy, yp[chemoeh.THETA0]])
-
-
 def _point_id(spec: TableSpec, index: tuple[int, int, int]) -> str:
     blob = json.dumps({"table": spec.key(), "index": list(map(int, index))})
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -301,13 +336,14 @@ def _execute_point(spec_dict: dict, index: tuple[int, int, int], store_path: str
     from ..sweeps.store import SweepStore, atomic_write
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     spec = TableSpec.from_dict(spec_dict)
-    a, c, v = (ax[i] for ax, i in zip(spec.axes(), index))
+    a, c, v = (ax[i] if i != REFERENCE else 0.0 for ax, i in zip(spec.axes(), index))
     run_id = _point_id(spec, index)
     record = {"run_id": run_id, "index": list(map(int, index)), "a": float(a), "c": float(c),
               "v": float(v), "table_key": spec.key()}
     start = time.perf_counter()
     try:
-        arrays = build_point(spec, a, c, v)
+        arrays = (build_point(spec, a, c, 0.0, model=spec.viscosity_model, switches=False)
+                  if index[2] == REFERENCE else build_point(spec, a, c, v))
         atomic_write(_point_file(SweepStore(store_path), run_id),
                      lambda tmp: np.savez(tmp, **arrays))
         record.update(status="completed", failure_reason="", period=float(arrays["period"]))
@@ -326,6 +362,13 @@ def _indices(spec: TableSpec) -> list[tuple[int, int, int]]:
             for k in range(spec.n_viscosity)]
 
 
+def _build_indices(spec: TableSpec) -> list[tuple[int, int, int]]:
+    """The grid points and (with a viscosity model) the reference points (i, j, REFERENCE)."""
+    refs = ([(i, j, REFERENCE) for i in range(spec.n_activity)
+             for j in range(spec.n_asymmetry)] if spec.viscosity_model else [])
+    return _indices(spec) + refs
+
+
 def build_tables(spec: TableSpec, store_path: str, out: str | None = None, *,
                  scheduler: str | None = None, workers: int = 1, progress: bool = False,
                  log: Callable[[str], None] = print) -> dict:
@@ -340,9 +383,10 @@ def build_tables(spec: TableSpec, store_path: str, out: str | None = None, *,
     store.remove_stale_temporaries()
     store.write_spec({"phase_table": spec.as_dict(), "key": spec.key()})
     done = store.done_ids()
-    todo = [ix for ix in _indices(spec) if _point_id(spec, ix) not in done]
-    log(f"{len(_indices(spec))} grid points, {len(_indices(spec)) - len(todo)} already in "
-        f"{store.path}, {len(todo)} to compute")
+    todo = [ix for ix in _build_indices(spec) if _point_id(spec, ix) not in done]
+    total = len(_build_indices(spec))
+    log(f"{total} points (grid and references), {total - len(todo)} already in {store.path}, "
+        f"{len(todo)} to compute")
     start = time.perf_counter()
     if todo:
         from distributed import as_completed
@@ -358,8 +402,8 @@ def build_tables(spec: TableSpec, store_path: str, out: str | None = None, *,
                 store.write_record(future.result())
     failed = [r for r in store.records()
               if r.get("table_key") == spec.key() and r["status"] != "completed"]
-    summary = {"points": len(_indices(spec)), "computed": len(todo),
-               "already_done": len(_indices(spec)) - len(todo), "failed": len(failed),
+    summary = {"points": len(_build_indices(spec)), "computed": len(todo),
+               "already_done": len(_build_indices(spec)) - len(todo), "failed": len(failed),
                "build_wall_s": time.perf_counter() - start, "key": spec.key()}
     if failed:
         summary["failures"] = [(r["index"], r["failure_reason"]) for r in failed]
@@ -367,7 +411,7 @@ def build_tables(spec: TableSpec, store_path: str, out: str | None = None, *,
                            f"{summary['failures'][:3]}")
     path = Path(out) if out else cache_path(spec)
     tables = assemble(spec, {ix: dict(np.load(_point_file(store, _point_id(spec, ix))))
-                             for ix in _indices(spec)})
+                             for ix in _build_indices(spec)})
     tables.save(path)
     summary.update(path=str(path), bytes=path.stat().st_size)
     return summary
@@ -433,26 +477,39 @@ def _shift(samples: np.ndarray, delta: float) -> np.ndarray:
 
 
 def assemble(spec: TableSpec, points: dict[tuple[int, int, int], dict]) -> PhaseTables:
-    """Align every cycle's phase to the base cycle's (module docstring) and stack them."""
+    """Align every cycle's phase to the base cycle's (module docstring), combine the viscosity
+    points with their references (X_model(a, c, 0) + X_visc(a, c, v) − X_visc(a, c, 0)) and
+    stack them; ``points`` maps :func:`_build_indices` to :func:`build_point` outputs."""
     shape = (spec.n_activity, spec.n_asymmetry, spec.n_viscosity)
     base = (shape[0] // 2, shape[1] // 2, shape[2] // 2)
     ref = points[base]["mode"]
     M, m = spec.phases, spec.points
+    names = ("velocity", "gamma", "n_plus", "n_minus")
+    aligned, deltas = {}, {}
+    for ix, p in points.items():
+        # table g(φ) = f(φ' = φ + delta) has mode e^{2πi delta}·mode_f ∥ the base mode
+        deltas[ix] = 0.0 if ix == base else -float(np.angle(np.vdot(ref, p["mode"]))) / (2 * np.pi)
+        aligned[ix] = {k: _shift(p[k], deltas[ix]) for k in names}
     velocity = np.empty(shape + (M, 3))
-    out = {k: np.empty(shape + (M, m), np.float32) for k in ("gamma", "n_plus", "n_minus")}
+    out = {k: np.empty(shape + (M, m), np.float32) for k in names[1:]}
     period = np.empty(shape)
     cycle_period = np.empty(shape)
     snap = np.empty(shape)
+    v_axis = spec.axes()[2]
     for ix in _indices(spec):
-        p = points[ix]
-        # table g(φ) = f(φ' = φ + delta) has mode e^{2πi delta}·mode_f ∥ the base mode
-        delta = 0.0 if ix == base else -float(np.angle(np.vdot(ref, p["mode"]))) / (2 * np.pi)
-        velocity[ix] = _shift(p["velocity"], delta)
-        for k in out:
-            out[k][ix] = _shift(p[k], delta)
+        p, series = points[ix], aligned[ix]
         period[ix] = float(p["period"])
         cycle_period[ix] = float(p["cycle_period"])
-        snap[ix] = np.mod(-delta, 1.0)   # snapshot 0 is φ' = 0, i.e. φ = −delta
+        if spec.point_model(v_axis[ix[2]]) != spec.model:
+            own, at_base = (ix[0], ix[1], base[2]), (ix[0], ix[1], REFERENCE)
+            series = {k: aligned[own][k] + series[k] - aligned[at_base][k] for k in names}
+            scale = float(points[own]["period"]) / float(points[at_base]["period"])
+            period[ix] *= scale
+            cycle_period[ix] *= scale   # keeps the spacing of this cycle's own snapshots
+        velocity[ix] = series["velocity"]
+        for k in out:
+            out[k][ix] = series[k]
+        snap[ix] = np.mod(-deltas[ix], 1.0)   # snapshot 0 is φ' = 0, i.e. φ = −delta
     tables = PhaseTables(spec, velocity, out["gamma"], out["n_plus"], out["n_minus"], period,
                          snap, cycle_period)
     if spec.switch_time == 0:
@@ -461,7 +518,9 @@ def assemble(spec: TableSpec, points: dict[tuple[int, int, int], dict]) -> Phase
     # a switch base → u the beat settles at a phase offset from the model's (measured: up to
     # ~0.2 of a period at the activity bounds); o(u) is the mean offset of switches from
     # SWITCH_SNAPSHOTS, so that the model lands where the mechanics do.
-    offsets = _isochron_offsets(tables, {ix: points[ix]["switch_gamma"] for ix in points})
+    offsets = _isochron_offsets(tables, {ix: points[ix]["switch_gamma"] for ix in _indices(spec)},
+                                {ix: points[ix].get("switch_start", np.zeros((0, m)))
+                                 for ix in _indices(spec)})
     # The samples stay mode-aligned (neighbouring cycles blend in phase); the model looks
     # them up at ψ = φ + o(ũ), so a snapshot at table phase ψ_s has model phase ψ_s − o.
     snap = np.mod(snap - offsets, 1.0)
@@ -469,33 +528,46 @@ def assemble(spec: TableSpec, points: dict[tuple[int, int, int], dict]) -> Phase
                        snap, cycle_period, offsets)
 
 
-def _isochron_offsets(tables: PhaseTables, landed: dict) -> np.ndarray:
+def _cycle_gamma(tables: PhaseTables, u: np.ndarray, resolution: int) -> np.ndarray:
+    """γ (resolution, m) of the table's cycle at normalised control u (3,) at phases
+    k / resolution."""
+    from .swimmer import PhaseSwimmers
+    shapes = PhaseSwimmers(tables, resolution)
+    shapes.effective[:] = u
+    shapes.phase[:] = np.arange(resolution) / resolution
+    return shapes.fields(np.arange(tables.spec.points))["gamma"]
+
+
+def _project(cycle: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+    """Phases (S,) of the states γ (S, m) on a cycle sampled as ``cycle`` (R, m)."""
+    grid = np.arange(cycle.shape[0]) / cycle.shape[0]
+    return np.array([_refine_min(grid, np.sum((cycle - g) ** 2, axis=1)) for g in gamma])
+
+
+def _isochron_offsets(tables: PhaseTables, landed: dict, starts: dict) -> np.ndarray:
     """o(u) (na, nc, nv): circular mean of (projected phase of the landed γ on cycle u) −
-    (the phase model's phase after the same switch); 0 at the base point."""
+    (the phase model's phase after the same switch); 0 at the base point.  The model starts
+    at φ = k/16 for switches of the table's model (snapshot k, the phase convention) and at the
+    projected phase of the base snapshots γ ``starts[ix]`` (S, m) where they are given (the
+    viscosity model's own base cycle)."""
     from .fidelity import physical
     from .swimmer import PhaseSwimmers
     spec = tables.spec
     S = len(SWITCH_SNAPSHOTS)
     offsets = np.zeros(tables.period.shape)
     resolution = 1024
-    nodes = np.arange(spec.points)
-    grid = np.arange(resolution) / resolution
+    base_cycle = _cycle_gamma(tables, np.zeros(3), resolution)
     for ix in _indices(spec):
         if ix == tables.base_index():
             continue
         u = np.array([ax[i] for ax, i in zip(spec.axes(), ix)])
+        start = (_project(base_cycle, starts[ix]) if len(starts[ix])
+                 else np.array(SWITCH_SNAPSHOTS) / 16.0)
         model = PhaseSwimmers(tables, S, shape_velocity=0.0)
-        model.reset(np.ones(S, bool), np.array(SWITCH_SNAPSHOTS) / 16.0, np.zeros((S, 3)))
+        model.reset(np.ones(S, bool), start, np.zeros((S, 3)))
         model.step(physical(tables, np.tile(u, (S, 1))), spec.switch_time)
-        shapes = PhaseSwimmers(tables, resolution)
-        shapes.effective[:] = u
-        shapes.phase[:] = grid
-        cycle = shapes.fields(nodes)["gamma"]                      # (resolution, m)
-        diff = []
-        for j in range(S):
-            dist = np.sum((cycle - landed[ix][j]) ** 2, axis=1)
-            diff.append(_refine_min(grid, dist) - model.phase[j])
-        offsets[ix] = np.angle(np.mean(np.exp(2j * np.pi * np.array(diff)))) / (2 * np.pi)
+        diff = _project(_cycle_gamma(tables, u, resolution), landed[ix]) - model.phase
+        offsets[ix] = np.angle(np.mean(np.exp(2j * np.pi * diff))) / (2 * np.pi)
     return offsets
 
 
@@ -536,8 +608,9 @@ def load_tables(path: str | Path, spec: TableSpec | None = None) -> PhaseTables:
             raise StaleTableError(f"phase table {path}: its key {header['key']} does not match "
                                   f"its own header (edited or corrupted); {_rebuild_hint(spec)}")
         if spec is not None and spec.key() != stored.key():
-            diff = {k: (v, stored.as_dict()[k]) for k, v in spec.as_dict().items()
-                    if stored.as_dict()[k] != v}
+            asked, held = spec.as_dict(), stored.as_dict()
+            diff = {k: (asked.get(k), held.get(k)) for k in sorted(asked.keys() | held.keys())
+                    if asked.get(k) != held.get(k)}
             raise StaleTableError(f"phase table {path} was built from another spec "
                                   f"(asked, stored): {diff}; {_rebuild_hint(spec)}")
         arrays = {k: data[k] for k in ("velocity", "gamma", "n_plus", "n_minus", "period",
@@ -585,10 +658,11 @@ def covers(tables: PhaseTables, spec: TableSpec) -> bool:
     """Whether ``tables`` can stand for a table built from ``spec``: same model, base
     parameters, nodes and tolerance, and control ranges at least as wide (the model takes
     physical controls, so a wider grid serves a narrower env; a one-point viscosity axis means
-    the table does not depend on Sp -- exact for the decoupled model only)."""
+    the table does not depend on Sp -- exact for the decoupled model only), and the same
+    viscosity model (a table with a chemoEH viscosity axis never stands for one without)."""
     t = tables.spec
     same = ("model", "params", "points", "rtol", "settle", "phases", "relaxation",
-            "phase_relaxation", "switch_time")
+            "phase_relaxation", "switch_time", "viscosity_model")
     if any(getattr(t, k) != getattr(spec, k) for k in same):
         return False
     if t.activity_span < spec.activity_span - 1e-12 or \
@@ -628,5 +702,5 @@ def tables_for(spec: TableSpec, *, build: bool = False, workers: int = 1,
 
 def _flags(spec: TableSpec) -> str:
     names = ("model", "points", "activity_span", "viscosity_span", "max_curvature",
-             "n_activity", "n_asymmetry", "n_viscosity", "phases")
-    return " ".join(f"--{n.replace('_', '-')} {getattr(spec, n)}" for n in names)
+             "n_activity", "n_asymmetry", "n_viscosity", "phases", "viscosity_model")
+    return " ".join(f"--{n.replace('_', '-')} {getattr(spec, n) or 'none'}" for n in names)
