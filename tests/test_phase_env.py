@@ -63,3 +63,26 @@ def test_phase_episodes_are_reproducible_and_survive_pickling():
 def test_phase_env_outside_the_shipped_table_says_what_to_build():
     with pytest.raises(ValueError, match="phase-tables"):
         gym.make(IDS[1], model="phase", activity_span=3.0)
+
+
+def test_phase_env_beyond_the_tables_viscosity_range_says_what_to_build():
+    # the shipped table's chemoEH viscosity axis reaches Sp = Sp_base · 2^±1
+    with pytest.raises(ValueError, match="phase-tables .*--viscosity-span 3.0.*"
+                                         "--viscosity-model chemoeh"):
+        gym.make(IDS[1], model="phase", viscosity_span=3.0)
+
+
+def test_phase_env_viscosity_reaches_the_chemoeh_axis():
+    # the default env's table has the chemoEH viscosity axis: Sp ∈ [0.5, 2] is served (and
+    # changes the beat's velocity table, by ≲ 1 %: tests/test_phase_viscosity.py), Sp beyond
+    # it is refused naming the control
+    from flagella_gym.envs.rungs import get_rung
+    from flagella_gym.phase.rung import PhaseSwimmer
+    env = gym.make(IDS[1], model="phase").unwrapped
+    tables = get_rung("phase").tables(env.base_params, env.options, env._spans())
+    assert tables.spec.viscosity_model == "chemoeh" and tables.velocity.shape[2] == 3
+    change = tables.velocity[4, 4, 2, :, 0].mean() / tables.velocity[4, 4, 1, :, 0].mean() - 1
+    assert 1e-3 < abs(change) < 0.02
+    swimmer = PhaseSwimmer(tables, env.base_params.replace(sp=2.0))
+    with pytest.raises(ValueError, match="sp must be in"):
+        swimmer.set_params(env.base_params.replace(sp=2.5))

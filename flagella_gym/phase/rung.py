@@ -3,8 +3,9 @@
 rungs.Swimmer` protocol, started from the same draws as the mechanistic rungs.
 
 The tables come from :func:`~.tables.tables_for` for the env's base parameters, nodes and
-action spans: the shipped table where it covers them, a cached one, or a clear error naming
-the command that builds one.  Starting phase k of 16 is the phase of the decoupled base
+action spans, with the shipped table's chemoEH viscosity axis (:func:`~.tables.default_spec`):
+the shipped table where it covers them, a cached one, or a clear error naming the command that
+builds one.  Starting phase k of 16 is the phase of the decoupled base
 cycle's cached snapshot k, so ``reset(seed=s)`` starts the same beat at the same pose on the
 phase, decoupled and chemoEH rungs.
 """
@@ -104,7 +105,8 @@ class PhaseSwimmer:
 
 
 class PhaseRung:
-    """``model="phase"``: the phase-reduced decoupled swimmer (see the module docstring)."""
+    """``model="phase"``: the phase-reduced decoupled swimmer, chemoEH's Sp dependence on its
+    viscosity axis (see the module docstring)."""
 
     name = "phase"
 
