@@ -153,8 +153,8 @@ def test_shipped_phase_k_over_16_is_the_decoupled_envs_reset_state_k():
     # (default parameters, 51 nodes, BDF): φ = k/16 is the state the decoupled env resets to.
     if not DEFAULT_TABLE.exists():
         pytest.skip("no shipped table in this checkout")
-    from flagella_gym.envs.base import SwimmerEnv
-    env = SwimmerEnv(model="decoupled")
+    from flagella_gym.envs.swim import SwimEnv   # SwimmerEnv itself is abstract (make_task)
+    env = SwimEnv(model="decoupled")
     tables = default_tables()
     assert tables.spec.options() == env.options and tables.spec.params == env.base_params
     cycle = limit_cycle("decoupled", env.base_params, env.options)

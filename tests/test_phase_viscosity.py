@@ -10,11 +10,13 @@ import pytest
 
 from flagella_gym.phase.fidelity import constant_case
 from flagella_gym.phase.tables import (
+    DEFAULT_TABLE,
     StaleTableError,
     TableSpec,
     cache_path,
     covers,
     default_spec,
+    default_tables,
     load_tables,
     tables_for,
 )
@@ -31,27 +33,26 @@ def test_v0_slice_is_the_decoupled_table_bit_for_bit(small_tables, viscosity_tab
     assert viscosity_tables.isochron_offset[base] == 0.0
 
 
-def test_viscosity_changes_the_speed_as_chemoeh_does(viscosity_tables, tmp_path_factory,
-                                                     monkeypatch):
-    # chemoEH at the base (a, c) swims 0.3-0.4 % slower at Sp = 2 than at Sp = 1 (51 nodes:
-    # -0.33 %; at Sp = 0.5 it changes by 0.02 %) while it is 3.5 % slower than the decoupled
-    # model at Sp = 1 (docs/phase-model.md).  The table holds decoupled + (chemoEH(Sp) -
-    # chemoEH(1)): the phase model's relative speed change from v = 0 must be chemoEH's, to
-    # 15 % of the change at the grid point v = 1 (constant_case's mean speed over 4 periods
-    # resolves ~1e-5 relative) and to 0.2 % of the speed at v = 0.5 (linear in v in between,
-    # chemoEH is not: measured -0.17 % vs -0.07 %), a tenth of the rung's 2 % target.
-    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
-    cases = {v: constant_case(viscosity_tables, np.array([0.0, 0.0, v]), model="chemoeh")
+@pytest.mark.skipif(not DEFAULT_TABLE.exists(), reason="no shipped table in this checkout")
+def test_viscosity_changes_the_speed_as_chemoeh_does(tmp_path, monkeypatch):
+    # chemoEH's speed barely depends on Sp over [0.5, 2] at most controls (≤ 0.4 %, below the
+    # table's own speed resolution of 0.2-0.4 %), but at low activity and strong asymmetry it
+    # drops by ≈ 2.5 % from Sp = 1 to 2 (docs/phase-model.md).  There the shipped table
+    # (decoupled + chemoEH(Sp) − chemoEH(1)) must change the phase model's speed the same way:
+    # same sign, to 0.5 % of the speed (the resolution) at the grid point v = 1, and at v = 0.5
+    # (linear in v on the 3-point axis, chemoEH is not: measured 0.35 % apart at
+    # (-0.875, 0.875)).  The decoupled model alone (v = 0 everywhere) would change by 0.
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))   # the chemoEH cycles from scratch
+    tables = default_tables()
+    cases = {v: constant_case(tables, np.array([-1.0, 1.0, v]), model="chemoeh")
              for v in (0.0, 0.5, 1.0)}
     base = cases[0.0]
     changes = {v: (c["speed_phase"] / base["speed_phase"] - 1, c["speed"] / base["speed"] - 1)
                for v, c in cases.items()}
     phase_1, chemo_1 = changes[1.0]
-    assert chemo_1 < -1e-3                              # chemoEH slows down at Sp = 2
-    assert phase_1 < 0 and abs(phase_1 - chemo_1) < 0.15 * abs(chemo_1), changes
-    assert abs(changes[0.5][0] - changes[0.5][1]) < 2e-3, changes
-    # the decoupled model does not depend on Sp: a table without the axis cannot follow it
-    assert base["speed_phase"] > base["speed"] * 1.02   # decoupled vs chemoEH at Sp = 1
+    assert chemo_1 < -0.01, changes                     # chemoEH slows down at Sp = 2
+    assert phase_1 < -0.01 and abs(phase_1 - chemo_1) < 5e-3, changes
+    assert abs(changes[0.5][0] - changes[0.5][1]) < 5e-3, changes
 
 
 def test_the_chemoeh_isochron_calibration_moves_the_phase_little(viscosity_tables):
