@@ -20,7 +20,7 @@ from ..models.bodies import rigid_to_lab
 from ..parameters import SwimmerParams
 from ..simulation import SolverOptions
 from .swimmer import PhaseSwimmers
-from .tables import PhaseTables, default_spec, tables_for
+from .tables import PhaseTables, TableSpec, default_spec, tables_for
 
 __all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot", "centreline"]
 
