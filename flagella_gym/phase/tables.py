@@ -10,8 +10,9 @@ T(u).  A table samples each orbit at ``phases`` equally spaced *table phases* ψ
 * ``period`` (…): T(u), τ;
 * ``isochron_offset`` o (…): the model's phase is φ = ψ − o(u) (see below);
 * ``snapshot_phase`` (…): the model phase φ of the cached limit-cycle snapshot 0 of u
-  (:func:`flagella_gym.envs.limit_cycle.limit_cycle`); snapshot k sits at
-  φ ≈ snapshot_phase + k / (number of snapshots) (:meth:`PhaseTables.snapshot_phases`).
+  (:func:`flagella_gym.envs.limit_cycle.limit_cycle`; at viscosity points, below, the cycle of
+  the viscosity model); snapshot k sits at φ ≈ snapshot_phase + k / (number of snapshots)
+  (:meth:`PhaseTables.snapshot_phases`).
 
 Phase convention.  φ = ψ = 0 is snapshot 0 of the *base* control's cached cycle (actions 0;
 o = 0 there), so the decoupled env's reset on snapshot k and a phase-model reset at φ = k/16
