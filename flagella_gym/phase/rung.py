@@ -3,8 +3,9 @@
 rungs.Swimmer` protocol, started from the same draws as the mechanistic rungs.
 
 The tables come from :func:`~.tables.tables_for` for the env's base parameters, nodes and
-action spans: the shipped table where it covers them, a cached one, or a clear error naming
-the command that builds one.  Starting phase k of 16 is the phase of the decoupled base
+action spans, with the shipped table's chemoEH viscosity axis (:func:`~.tables.default_spec`):
+the shipped table where it covers them, a cached one, or a clear error naming the command that
+builds one.  Starting phase k of 16 is the phase of the decoupled base
 cycle's cached snapshot k, so ``reset(seed=s)`` starts the same beat at the same pose on the
 phase, decoupled and chemoEH rungs.
 """
@@ -19,7 +20,7 @@ from ..models.bodies import rigid_to_lab
 from ..parameters import SwimmerParams
 from ..simulation import SolverOptions
 from .swimmer import PhaseSwimmers
-from .tables import PhaseTables, TableSpec, tables_for
+from .tables import PhaseTables, TableSpec, default_spec, tables_for
 
 __all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot", "centreline"]
 
@@ -104,7 +105,8 @@ class PhaseSwimmer:
 
 
 class PhaseRung:
-    """``model="phase"``: the phase-reduced decoupled swimmer (see the module docstring)."""
+    """``model="phase"``: the phase-reduced decoupled swimmer, chemoEH's Sp dependence on its
+    viscosity axis (see the module docstring)."""
 
     name = "phase"
 
@@ -114,11 +116,12 @@ class PhaseRung:
     def tables(self, params: SwimmerParams, options: SolverOptions,
                spans: tuple[float, float, float]) -> PhaseTables:
         """The table for an env at ``params``, ``options`` and ``spans`` (activity_span,
-        viscosity_span, max_curvature); StaleTableError (a ValueError) saying what to run if
-        none serves."""
-        spec = TableSpec(params=params, points=options.points, rtol=options.rtol,
-                         activity_span=spans[0], viscosity_span=spans[1],
-                         max_curvature=spans[2])
+        viscosity_span, max_curvature), with the shipped table's chemoEH viscosity axis
+        (:func:`~.tables.default_spec`); StaleTableError (a ValueError) saying what to run if
+        none serves (e.g. a viscosity_span wider than the table's)."""
+        spec = default_spec(params=params, points=options.points, rtol=options.rtol,
+                            activity_span=spans[0], viscosity_span=spans[1],
+                            max_curvature=spans[2])
         if spec.key() not in self._tables:
             self._tables[spec.key()] = tables_for(spec)
         return self._tables[spec.key()]
