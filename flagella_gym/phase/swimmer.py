@@ -208,25 +208,29 @@ class PhaseSwimmers:
         spec = self.tables.spec
         if np.any(controls[:, 0] <= 0) or np.any(controls[:, 1] <= 0):
             raise ValueError("controls: mu_a and sp must be in (0, inf)")
-        a = np.log(controls[:, 0] / spec.params.mu_a) / self._spans[0]
-        v = np.log(controls[:, 1] / spec.params.sp) / self._spans[1]
-        c = controls[:, 2] / spec.max_curvature
-        out = np.stack([a, c, v], axis=1)
+        out = np.empty((self.n, 3))
+        out[:, 0] = np.log(controls[:, 0] / spec.params.mu_a) / self._spans[0]
+        out[:, 1] = controls[:, 2] / spec.max_curvature
+        out[:, 2] = np.log(controls[:, 1] / spec.params.sp) / self._spans[1]
+        out[:, self._shape == 1] = 0.0      # a one-point axis: the table does not depend on it
+        if np.abs(out).max() > 1.0 + 1e-9:
+            self._refuse(controls, out)
+        return np.clip(out, -1.0, 1.0)
+
+    def _refuse(self, controls: np.ndarray, out: np.ndarray) -> None:
+        """ValueError naming the first control outside the table's range."""
+        spec = self.tables.spec
         limits = {"mu_a": (spec.params.mu_a / spec.activity_span,
                            spec.params.mu_a * spec.activity_span),
                   "curvature": (-spec.max_curvature, spec.max_curvature),
                   "sp": (spec.params.sp / spec.viscosity_span,
                          spec.params.sp * spec.viscosity_span)}
         for k, name in enumerate(("mu_a", "curvature", "sp")):
-            if self._shape[k] == 1:
-                out[:, k] = 0.0
-                continue
             bad = np.abs(out[:, k]) > 1.0 + 1e-9
             if np.any(bad):
                 raise ValueError(f"controls: {name} must be in [{limits[name][0]:.6g}, "
                                  f"{limits[name][1]:.6g}] (the table's range), got "
                                  f"{controls[bad, CONTROL_NAMES.index(name)][0]!r}")
-        return np.clip(out, -1.0, 1.0)
 
     # -- state -------------------------------------------------------------------------
     def reset(self, mask: np.ndarray, phase: np.ndarray, pose: np.ndarray,
@@ -257,21 +261,28 @@ class PhaseSwimmers:
 
         Swimmers sharing a step length are stepped together by one compiled call (one call in
         the usual case of a common dt): a swimmer's result does not depend on the others."""
+        u = self.normalise(controls)
+        if active is None and np.ndim(dt) == 0:     # the common case: one call for all
+            if not (math.isfinite(dt) and dt > 0):
+                raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")
+            self._step_group(u, float(dt), np.ones(self.n, bool), everyone=True)
+            return
         dt = np.broadcast_to(np.asarray(dt, float), (self.n,))
         active = np.ones(self.n, bool) if active is None else np.asarray(active, bool)
         if active.shape != (self.n,):
             raise ValueError(f"active must have shape ({self.n},), got {active.shape}")
         if not np.all(np.isfinite(dt[active]) & (dt[active] > 0)):
             raise ValueError(f"dt must be in (0, inf) τ, got {dt[active]!r}")
-        u = self.normalise(controls)
         for value in np.unique(dt[active]):
             self._step_group(u, float(value), active & (dt == value))
 
-    def _step_group(self, u: np.ndarray, dt: float, group: np.ndarray) -> None:
-        """Advance the swimmers in ``group`` (N,) bool by ``dt`` τ at normalised controls u."""
+    def _step_group(self, u: np.ndarray, dt: float, group: np.ndarray,
+                    everyone: bool = False) -> None:
+        """Advance the swimmers in ``group`` (N,) bool (``everyone``: all of them) by ``dt`` τ
+        at normalised controls u."""
         nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
         constants = (self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
-        if group.all():
+        if everyone or group.all():
             self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt,
                          nsub, *constants)
             self.t += dt
