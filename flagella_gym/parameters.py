@@ -15,6 +15,7 @@ as cache keys, and changed only through :func:`dataclasses.replace` (which re-va
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import numbers
@@ -165,6 +166,17 @@ class MotorParams:
     def replace(self, **changes: Any) -> "MotorParams":
         """Return a copy with ``changes`` applied (validated again)."""
         return dataclasses.replace(self, **changes)
+
+    def replace_checked(self, **changes: Any) -> "MotorParams":
+        """:meth:`replace` without validating again, for values the caller has already checked
+        (an env checks the corners of its action box once, then maps every action inside it
+        on each step)."""
+        new = copy.copy(self)
+        for name, value in changes.items():
+            if not hasattr(self, name):
+                raise TypeError(f"unknown parameter {name!r}")
+            object.__setattr__(new, name, value)
+        return new
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict of the fields, e.g. for netCDF attributes or JSON."""

@@ -99,6 +99,7 @@ class SwimmerEnv(gym.Env):
         self.max_curvature = max_curvature
         self.options = SolverOptions(points=points, integrator=integrator)
         self._rung.prepare(self.base_params, self.options, self._spans())
+        self._check_action_box()
         self._task = self.make_task(1)
         self.render_mode = render_mode
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(actions),), np.float32)
@@ -137,14 +138,27 @@ class SwimmerEnv(gym.Env):
         """(activity_span, viscosity_span, max_curvature): the reach of the actions."""
         return self.activity_span, self.viscosity_span, self.max_curvature
 
-    def physical_params(self, action: np.ndarray) -> SwimmerParams:
-        """Swimmer parameters for a (clipped) action vector (:func:`.task.physical_controls`)."""
+    def physical_params(self, action: np.ndarray, check: bool = False) -> SwimmerParams:
+        """Swimmer parameters for a (clipped) action vector (:func:`.task.physical_controls`);
+        validated if ``check`` (the env checks the corners of its action box when it is made,
+        and every action inside maps between them)."""
         mu_a, sp, curvature = physical_controls(
             np.asarray(action, float)[None], self.action_names, self.base_params,
             *self._spans())[0]
-        values = {"activity": ("mu_a", mu_a), "viscosity": ("sp", sp),
-                  "asymmetry": ("curvature", curvature)}
-        return self.base_params.replace(**dict(values[name] for name in self.action_names))
+        values = {"activity": ("mu_a", float(mu_a)), "viscosity": ("sp", float(sp)),
+                  "asymmetry": ("curvature", float(curvature))}
+        changes = dict(values[name] for name in self.action_names)
+        if check:
+            return self.base_params.replace(**changes)
+        return self.base_params.replace_checked(**changes)
+
+    def _check_action_box(self) -> None:
+        """Every corner of the action box gives valid parameters (ValueError naming the
+        parameter otherwise); the map is monotone per action, so every action inside does."""
+        k = len(self.action_names)
+        for corner in range(2 ** k):
+            self.physical_params(np.array([1.0 if corner >> j & 1 else -1.0
+                                           for j in range(k)]), check=True)
 
     def head_state(self) -> dict:
         """Head centre (2,), heading (rad, direction the head points), time."""

@@ -162,7 +162,7 @@ class PhaseSwimmers:
     def __init__(self, tables: PhaseTables, n: int, *,
                  relaxation: tuple[float, float, float] | None = None,
                  phase_relaxation: tuple[float, float, float] | None = None,
-                 substep: float = 0.05, shape_velocity: float = 1.0, parallel: bool = False):
+                 substep: float = 0.1, shape_velocity: float = 1.0, parallel: bool = False):
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
         # the table's phases are calibrated with its spec's constants (TableSpec.switch_time)
