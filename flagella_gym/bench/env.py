@@ -98,7 +98,7 @@ def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print
     return out
 
 
-def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 200, seed: int = 0,
+def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600, seed: int = 0,
                log=print) -> dict:
     """Env steps/s of the phase rung: one env through gym.make, and ``num_envs`` through
     gym.make_vec (the array vector env, :class:`~flagella_gym.phase.vector_env.PhaseVectorEnv`,

@@ -74,11 +74,11 @@ class PhaseSwimmer:
         """New controls (μa, Sp, C); ValueError naming the control if the table does not
         reach it."""
         controls = np.array([[params.mu_a, params.sp, params.curvature]])
-        self._model.normalise(controls)
+        self._normalised = self._model.normalise(controls)   # checked once, used each step
         self._controls, self.params = controls, params
 
     def try_advance(self, t: float) -> str:
-        self._model.step(self._controls, t - self.t)
+        self._model.step_normalised(self._normalised, t - self.t)
         self.steps += 1
         return ""
 

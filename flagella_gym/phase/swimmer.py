@@ -261,7 +261,11 @@ class PhaseSwimmers:
 
         Swimmers sharing a step length are stepped together by one compiled call (one call in
         the usual case of a common dt): a swimmer's result does not depend on the others."""
-        u = self.normalise(controls)
+        self.step_normalised(self.normalise(controls), dt, active)
+
+    def step_normalised(self, u: np.ndarray, dt: float | np.ndarray,
+                        active: np.ndarray | None = None) -> None:
+        """:meth:`step` with controls already normalised (u (N, 3) from :meth:`normalise`)."""
         if active is None and np.ndim(dt) == 0:     # the common case: one call for all
             if not (math.isfinite(dt) and dt > 0):
                 raise ValueError(f"dt must be in (0, inf) τ, got {dt!r}")

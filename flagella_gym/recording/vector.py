@@ -49,7 +49,7 @@ class VectorRecorder(gym.vector.VectorWrapper):
     """
 
     def __init__(self, env: gym.vector.VectorEnv, path: str, every: int = 64,
-                 swimmers: Sequence[int] | None = None, flush_every: int = 256,
+                 swimmers: Sequence[int] | None = None, flush_every: int = 1024,
                  viewer: bool = False):
         super().__init__(env)
         if swimmers is None:
