@@ -147,7 +147,7 @@ def test_demo_writes_a_verified_recording_and_a_picture(tmp_path, capsys):
     assert len(steps) == summary["steps"] + 1
 
     assert main(["evaluate", "--episodes", "1", "--seed", str(summary["seed"]),
-                 "--workers", "2", "--json"]) == 0
+                 "--model", "decoupled", "--workers", "2", "--json"]) == 0
     table = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(table) == {"shipped", "scripted", "random"}
     shipped = table["shipped"]

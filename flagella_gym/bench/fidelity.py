@@ -85,7 +85,7 @@ def _viscosity_controls(tables: PhaseTables) -> list[np.ndarray]:
 def _sequences(tables, seeds, hold, duration, model, log, reference=None,
                use: tuple[bool, bool, bool] = PLANE) -> list[dict]:
     axes = _axes(tables, use)
-    steps = round(duration / hold)
+    steps = max(1, round(duration / hold))   # a hold longer than the run: one hold
     out = []
     for i, sd in enumerate(seeds):
         ctrl = F.random_controls(sd, steps, axes)
