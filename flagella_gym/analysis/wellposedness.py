@@ -91,10 +91,11 @@ def constant_map(model: str, store: str, workers: int = 1,
 
 
 def stress_case(model: str, spans: tuple[float, float, float], interval: float,
-                seed: int = 0, tau: float = 50.0) -> dict:
+                seed: int = 0, tau: float = 50.0, min_steps: int = 10) -> dict:
     """Random extreme actions (each of activity, viscosity, asymmetry at ±1, redrawn every
     step) on Chemotaxis-v0 of ``model`` at ``spans`` = (activity_span, viscosity_span,
-    max_curvature), ``interval`` τ per step, for ``tau`` τ; episodes restart when they end
+    max_curvature), ``interval`` τ per step, for ``tau`` τ (at least ``min_steps`` steps);
+    episodes restart when they end
     (a failure ends one).  Returns steps, failures, failure_rate, steps_per_s and the
     reasons seen."""
     import gymnasium as gym
@@ -105,7 +106,7 @@ def stress_case(model: str, spans: tuple[float, float, float], interval: float,
                    viscosity_span=viscosity_span, max_curvature=max_curvature)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    steps = max(10, round(tau / interval))
+    steps = max(min_steps, round(tau / interval))
     failures, reasons = 0, set()
     start = time.perf_counter()
     for a in rng.choice([-1.0, 1.0], size=(steps, 3)):

@@ -154,23 +154,24 @@ WIDE_SPANS = {k: v for k, v in MAX_SPANS.items() if k != "viscosity_span"}
 
 def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:
     """Decoupled env steps/s under bang-bang actions (all three actions, 0.5 τ steps) at the
-    default spans and at :data:`WIDE_SPANS`, and the solver failures of each."""
+    default spans and at :data:`WIDE_SPANS`, and the solver failures of each (the
+    well-posedness map's switching case, :func:`~flagella_gym.analysis.wellposedness.
+    stress_case`)."""
+    import inspect
+
+    from ..analysis.wellposedness import stress_case
+    from ..envs.base import SwimmerEnv
+    from ..envs.chemotaxis import ChemotaxisEnv
+    defaults = {name: inspect.signature(cls).parameters[name].default     # Chemotaxis-v0's
+                for cls, name in ((SwimmerEnv, "activity_span"), (SwimmerEnv, "viscosity_span"),
+                                  (ChemotaxisEnv, "max_curvature"))}
     out = {}
     for label, spans in (("default", {}), ("wide", WIDE_SPANS)):
-        env = gym.make(ENV_ID, model="decoupled", actions=("activity", "viscosity", "asymmetry"),
-                       max_time=1e4, **spans)
-        env.reset(seed=seed)
-        rng = np.random.default_rng(seed)
-        actions = rng.choice([-1.0, 1.0], size=(steps,) + env.action_space.shape)
-        failures = 0
-        start = time.perf_counter()
-        for a in actions:
-            _, _, terminated, truncated, info = env.step(a)
-            failures += info["solver_failed"]
-            if terminated or truncated:
-                env.reset()
-        out[f"{label}_activity_steps_per_s"] = steps / (time.perf_counter() - start)
-        out[f"{label}_activity_solver_failures"] = failures
+        box = tuple({**defaults, **spans}[k] for k in ("activity_span", "viscosity_span",
+                                                        "max_curvature"))
+        case = stress_case("decoupled", box, 0.5, seed=seed, tau=steps * 0.5, min_steps=1)
+        out[f"{label}_activity_steps_per_s"] = case["steps_per_s"]
+        out[f"{label}_activity_solver_failures"] = case["failures"]
     out["wide_over_default"] = (out["wide_activity_steps_per_s"]
                                 / out["default_activity_steps_per_s"])
     log(f"bang-bang actions: {out['default_activity_steps_per_s']:.1f} steps/s at the default "

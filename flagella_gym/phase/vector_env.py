@@ -147,8 +147,9 @@ class PhaseVectorEnv(VectorEnv):
         heads, headings = self._heads(idx)
         self.task.reset(idx, heads, headings, [self._rngs[i] for i in idx])
 
-    def _observe(self, idx: np.ndarray) -> np.ndarray:
-        """Observations (k, size) float32 of swimmers ``idx`` (the task sees them once)."""
+    def _observe(self, idx: np.ndarray, heads: np.ndarray | None = None) -> np.ndarray:
+        """Observations (k, size) float32 of swimmers ``idx`` (the task sees them once);
+        ``heads`` (k, 2): their head centres if the caller has them."""
         t = self.template
         f = self.swimmers.fields(t._sensor_index, rows=idx)
         parts = [f["gamma"] / 2.0]
@@ -156,13 +157,15 @@ class PhaseVectorEnv(VectorEnv):
             parts += [f["n_plus"], f["n_minus"]]
         if t.observe_params:
             parts.append(self._action[idx])
-        heads, _ = self._heads(idx)
+        heads = self._heads(idx)[0] if heads is None else heads
         parts.append(self.task.extra_obs(idx, heads, [self._rngs[i] for i in idx]))
         return np.clip(np.concatenate(parts, axis=1), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
-    def _info(self, idx: np.ndarray) -> dict:
-        """The single envs' info entries of swimmers ``idx`` (each (k, ...))."""
-        heads, headings = self._heads(idx)
+    def _info(self, idx: np.ndarray,
+              head_state: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+        """The single envs' info entries of swimmers ``idx`` (each (k, ...)); ``head_state``:
+        their (heads, headings) if the caller has them."""
+        heads, headings = self._heads(idx) if head_state is None else head_state
         c = self._controls[idx]
         # time: minus the start time 0.0, as the single env subtracts its _t0
         return {"head_position": heads, "heading": headings, "time": self.swimmers.t[idx] - 0.0,
@@ -232,14 +235,14 @@ class PhaseVectorEnv(VectorEnv):
         self.swimmers.step(self._controls, dt, active=~resetting)
         self._steps[moving] += 1
 
-        after, _ = self._heads(moving)
+        after, headings = self._heads(moving)      # once: reward, observation and info
         reward, terms = self.task.reward(moving, before, after, self._controls[moving, 0],
                                          t.base_params.mu_a, t.control_interval)
-        obs = self._observe(moving)
+        obs = self._observe(moving, after)
         terminated = self.task.terminated(moving, after)
         truncated = ~terminated & ((self.swimmers.t[moving] - 0.0 >= t.max_time - 1e-9)
                                    | self.task.out_of_bounds(moving, after))
-        step_info = {**self._info(moving), "reward_terms": terms,
+        step_info = {**self._info(moving, (after, headings)), "reward_terms": terms,
                      "speed": planar_norm(after - before) / t.control_interval}
         rewards, terms_full = np.zeros(n), np.zeros(n, bool)
         truncs = np.zeros(n, bool)
