@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from flagella_gym.envs.limit_cycle import limit_cycle
+from flagella_gym.phase import field_codec
 from flagella_gym.phase.swimmer import PhaseSwimmers
 from flagella_gym.phase.tables import (
     DEFAULT_TABLE,
@@ -82,6 +83,30 @@ def test_save_load_roundtrip_and_stale_tables_are_refused(small_tables, tmp_path
     np.savez(tmp_path / "old.npz", **arrays)
     with pytest.raises(StaleTableError, match="format"):
         load_tables(tmp_path / "old.npz")
+
+
+def test_stored_fields_are_16_bit_levels_read_back_exactly(small_tables, tmp_path):
+    # Rounding: each grid point's samples sit on 2^16 - 1 equal steps between their own min and
+    # max, so a value is within half a step of its float32 build value.  Checked against an
+    # independent rounding of a random field, then the table's own file: bytes -> same numbers.
+    rng = np.random.default_rng(3)
+    raw = (rng.normal(size=(2, 3, 1, 8, 5)) * rng.uniform(0.01, 10, (2, 3, 1, 1, 1))
+           ).astype(np.float32)
+    q = field_codec.quantise(raw)
+    span = raw.max(axis=(3, 4), keepdims=True) - raw.min(axis=(3, 4), keepdims=True)
+    assert np.all(np.abs(q - raw.astype(float)) <= 0.5 * span / 65535 * (1 + 1e-3) + 1e-7 * span)
+    levels = (q - raw.min(axis=(3, 4), keepdims=True)) / (span / 65535)
+    assert np.allclose(levels, np.rint(levels), atol=1e-2)
+    assert len(np.unique(np.rint(levels))) > 40   # levels used, not collapsed
+    assert np.array_equal(field_codec.decode(field_codec.encode(q)), q)
+    with pytest.raises(ValueError, match="levels"):
+        field_codec.encode(raw)                    # saving must never change a table
+    small_tables.save(tmp_path / "t.npz")
+    back = load_tables(tmp_path / "t.npz")
+    for name in ("gamma", "n_plus", "n_minus"):
+        assert np.array_equal(getattr(back, name), getattr(small_tables, name)), name
+    with np.load(DEFAULT_TABLE) as data:   # the shipped table is stored this way too
+        assert data["header"] and "gamma.levels" in data.files and "gamma" not in data.files
 
 
 def test_no_table_for_a_spec_says_what_to_run(monkeypatch, tmp_path):

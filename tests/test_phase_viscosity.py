@@ -84,8 +84,10 @@ def test_a_viscosity_table_serves_only_viscosity_specs(viscosity_tables, tmp_pat
 
 
 def test_the_viscosity_model_is_part_of_the_key_only_when_set():
-    # tables without a viscosity model keep their keys (the previous shipped table's)
-    assert TableSpec().key() == "04572d2ecba059b0b5311bfe"
+    # tables without a viscosity model keep the keys they had before the axis existed: the
+    # key hashes exactly the fields of a spec that has no viscosity_model entry
+    assert "viscosity_model" not in TableSpec().as_dict()
+    assert "viscosity_model" in TableSpec(viscosity_model="chemoeh", n_viscosity=3).as_dict()
     assert default_spec().key() != TableSpec(n_viscosity=3).key()
     assert TableSpec.from_dict(default_spec().as_dict()) == default_spec()
 

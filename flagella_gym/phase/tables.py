@@ -6,7 +6,8 @@ T(u).  A table samples each orbit at ``phases`` equally spaced *table phases* ψ
 
 * ``velocity`` (…, M, 3): head-frame body velocity (U_x, U_y, Ω) of the base, L/τ and rad/τ;
 * ``gamma``, ``n_plus``, ``n_minus`` (…, M, m): shear angle (rad) and bound fractions at all m
-  arclength nodes (so any sensor layout can be served);
+  arclength nodes (so any sensor layout can be served), on 16-bit levels per grid point
+  (error ≤ 7.7e-6 of the point's range; stored compressed by :mod:`.field_codec`);
 * ``period`` (…): T(u), τ;
 * ``isochron_offset`` o (…): the model's phase is φ = ψ − o(u) (see below);
 * ``snapshot_phase`` (…): the model phase φ of the cached limit-cycle snapshot 0 of u
@@ -63,6 +64,7 @@ from typing import Any
 import numpy as np
 
 from ..parameters import SwimmerParams, check_range
+from . import field_codec
 
 __all__ = [
     "DATA_DIR",
@@ -82,8 +84,11 @@ __all__ = [
     "tables_for",
 ]
 
-#: bump when the stored layout or the way tables are computed changes
-FORMAT = 4
+#: bump when the stored layout or the way tables are computed changes (5: fields on 16-bit
+#: levels, stored by :mod:`.field_codec`)
+FORMAT = 5
+#: the quantised field arrays, each stored as ``<name>.levels``/``.lo``/``.hi``/``.shape``
+FIELD_NAMES = ("gamma", "n_plus", "n_minus")
 DATA_DIR = Path(__file__).parent / "data"
 DEFAULT_TABLE = DATA_DIR / "bull-sperm.npz"
 _POINT_MODELS = ("decoupled", "chemoeh")
@@ -444,7 +449,8 @@ class PhaseTables:
         header = json.dumps({"format": FORMAT, "key": self.key, "spec": self.spec.as_dict()},
                             sort_keys=True)
         arrays = {"header": np.array(header), "velocity": self.velocity,
-                  "gamma": self.gamma, "n_plus": self.n_plus, "n_minus": self.n_minus,
+                  **{f"{name}.{part}": value for name in FIELD_NAMES
+                     for part, value in field_codec.encode(getattr(self, name)).items()},
                   "period": self.period, "snapshot_phase": self.snapshot_phase,
                   "cycle_period": self.cycle_period,
                   "isochron_offset": (np.zeros(self.period.shape) if self.isochron_offset is None
@@ -511,6 +517,7 @@ def assemble(spec: TableSpec, points: dict[tuple[int, int, int], dict]) -> Phase
         for k in out:
             out[k][ix] = series[k]
         snap[ix] = np.mod(-deltas[ix], 1.0)   # snapshot 0 is φ' = 0, i.e. φ = −delta
+    out = {k: field_codec.quantise(v) for k, v in out.items()}   # what the file holds
     tables = PhaseTables(spec, velocity, out["gamma"], out["n_plus"], out["n_minus"], period,
                          snap, cycle_period)
     if spec.switch_time == 0:
@@ -614,8 +621,11 @@ def load_tables(path: str | Path, spec: TableSpec | None = None) -> PhaseTables:
                     if asked.get(k) != held.get(k)}
             raise StaleTableError(f"phase table {path} was built from another spec "
                                   f"(asked, stored): {diff}; {_rebuild_hint(spec)}")
-        arrays = {k: data[k] for k in ("velocity", "gamma", "n_plus", "n_minus", "period",
-                                       "snapshot_phase", "cycle_period", "isochron_offset")}
+        arrays = {k: data[k] for k in ("velocity", "period", "snapshot_phase", "cycle_period",
+                                       "isochron_offset")}
+        for name in FIELD_NAMES:
+            arrays[name] = field_codec.decode({part: data[f"{name}.{part}"] for part in
+                                               ("levels", "lo", "hi", "shape")})
     shape = (stored.n_activity, stored.n_asymmetry, stored.n_viscosity)
     for k in ("velocity", "gamma", "n_plus", "n_minus"):
         if arrays[k].shape[:4] != shape + (stored.phases,):
