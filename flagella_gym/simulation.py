@@ -172,6 +172,11 @@ class Simulation:
         ds_fields = self._fields(self._solver.y[None, :], self.pose[None, :])
         return {k: v[0] for k, v in ds_fields.items()}
 
+    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """γ, n⁺, n⁻ at nodes ``index`` (K,), each (K,) (the env's sensors)."""
+        f = self.fields()
+        return {k: f[k][index] for k in ("gamma", "n_plus", "n_minus")}
+
     def statistics(self) -> dict:
         return self._solver.statistics()
 

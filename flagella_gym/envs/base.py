@@ -185,10 +185,10 @@ class SwimmerEnv(gym.Env):
 
     def _observation(self, head: np.ndarray | None = None) -> np.ndarray:
         """The observation now; ``head`` (2,): the head centre if the caller has it."""
-        f = self._sim.fields()
-        parts = [f["gamma"][self._sensor_index] / 2.0]
+        f = self._sim.sensed(self._sensor_index)
+        parts = [f["gamma"] / 2.0]
         if self.observe_motors:
-            parts += [f["n_plus"][self._sensor_index], f["n_minus"][self._sensor_index]]
+            parts += [f["n_plus"], f["n_minus"]]
         if self.observe_params:
             parts.append(self._action)
         head = self.head_state()["head"] if head is None else head

@@ -50,6 +50,11 @@ class Swimmer(Protocol):
         """The current state along the flagellum: at least ``gamma``, ``n_plus``, ``n_minus``
         and the lab centreline ``x``, ``y``, each (m,)."""
 
+    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """``gamma`` (rad, head frame), ``n_plus``, ``n_minus`` at nodes ``index`` (K,), each
+        (K,): what the sensors read, the same numbers as ``fields()`` there (the fast rung
+        serves them without the centreline)."""
+
     def set_params(self, params: SwimmerParams) -> None:
         """Continue with new physical parameters (an action changed)."""
 

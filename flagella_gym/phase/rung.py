@@ -89,6 +89,11 @@ class PhaseSwimmer:
         lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
         return {k: np.asarray(v)[0] for k, v in lab.items()}
 
+    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """γ (head frame), n⁺, n⁻ at nodes ``index`` (K,), each (K,): the table look-up at
+        those nodes only (node by node the same numbers as :meth:`fields`)."""
+        return {k: v[0] for k, v in self._model.fields(index).items()}
+
     def statistics(self) -> dict:
         return {"phase_steps": self.steps}
 
