@@ -147,6 +147,12 @@ def test_same_inputs_same_outputs_bit_for_bit_and_vectorisation_invariant(small_
     ps.reset(mask, np.zeros(n), np.zeros((n, 3)))
     assert np.array_equal(ps.pose[~mask], a["pose"][~mask])
     assert np.all(ps.pose[mask] == 0.0) and np.all(ps.t[mask] == 0.0)
+    # the sensors' own contiguous table (a few nodes) gives the numbers of the full table
+    all_nodes = ps.fields(np.arange(tables.spec.points))
+    for sensors in (_sensors(tables.spec.points), np.array([3, 0, 7])):
+        few = ps.fields(sensors)
+        for k in few:
+            assert np.array_equal(few[k], all_nodes[k][:, sensors]), k
 
 
 def test_bad_input_names_the_parameter(small_tables):

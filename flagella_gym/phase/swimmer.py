@@ -124,6 +124,29 @@ def _derived(tables: PhaseTables, gain: float) -> dict[str, np.ndarray]:
     return out
 
 
+#: sensor layouts whose own field table _sensor_table keeps per tables object (an env has one)
+_SENSOR_LAYOUTS = 4
+
+
+def _sensor_table(derived: dict, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(table, nodes) to look the fields at nodes ``idx`` (K,) up in: the fields at those
+    nodes only, (na, nc, nv, M', K, 3) contiguous, with nodes = 0…K−1 -- a swimmer's 32 taps
+    then read 3K adjacent numbers each instead of K scattered ones (the full table, ~38 MB,
+    does not stay in cache) -- or, for many nodes or layouts, the full table and ``idx``.
+    Same numbers either way."""
+    key = ("sensors", idx.tobytes())
+    hit = derived.get(key)
+    if hit is not None:
+        return hit
+    full = derived["fields"]
+    if 2 * idx.size > full.shape[4] or sum(
+            1 for k in derived if isinstance(k, tuple)) >= _SENSOR_LAYOUTS:
+        return full, idx
+    derived[key] = (np.ascontiguousarray(full[:, :, :, :, idx]),
+                    np.arange(idx.size, dtype=np.int64))
+    return derived[key]
+
+
 def _aux_table(tables: PhaseTables) -> np.ndarray:
     """(na, nc, nv, 5): isochron offset o (periods), ∂o/∂(a, c, v), frequency 1/T (1/τ)."""
     o = (np.zeros(tables.period.shape) if tables.isochron_offset is None
@@ -309,9 +332,10 @@ class PhaseSwimmers:
             raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
         phase, effective = ((self.phase, self.effective) if rows is None
                             else (self.phase[rows], self.effective[rows]))
+        table, nodes = _sensor_table(_derived(self.tables, self._gain), idx)
         out = np.empty((phase.shape[0], idx.size, 3))
         (_fields_parallel if self.parallel else _fields)(
-            phase, effective, idx, self._fields, self._aux, self._shape, out)
+            phase, effective, nodes, table, self._aux, self._shape, out)
         return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
 
     def velocity(self, controls: np.ndarray) -> np.ndarray:
