@@ -72,7 +72,7 @@ def _advance_rigid(cfg, st, coefficients, y_now, yp_now, y_out, yp_out, pose, bo
 @numba.njit(cache=True)
 def _advance_one(i, model, P, atol, rtol, max_steps, algebraic, nonneg, bands, plan, D, fy, fyp,
                  lu, piv, sc, cnt, y_now, yp_now, y_out, yp_out, rigid, coefficients, pose,
-                 body_state, t_out, body_dt):
+                 body_state, t_out, body_dt, stiff_kh):
     """Swimmer i of the stack (the arrays of a BDFStack and a BodyStack) to ``t_out``;
     returns its status."""
     # Private copies of the small per-swimmer rows: the counters change on every residual
@@ -80,7 +80,7 @@ def _advance_one(i, model, P, atol, rtol, max_steps, algebraic, nonneg, bands, p
     sc_i, cnt_i = sc[i].copy(), cnt[i].copy()
     pose_i, body_i = pose[i].copy(), body_state[i].copy()
     cfg = BDFConfig(model, P[i], atol[i], rtol[i], algebraic, nonneg, bands[0], bands[1], plan,
-                    max_steps[i])
+                    max_steps[i], stiff_kh)
     st = BDFState(D[i], fy[i], fyp[i], lu[i], piv[i], sc_i, cnt_i)
     if rigid[i]:
         status = _advance_rigid(cfg, st, coefficients[i], y_now[i], yp_now[i], y_out[i],
@@ -106,6 +106,7 @@ def advance_stack(stack, bodies, t_out, body_dt):
     model, algebraic, nonneg, bands, plan = (stack.model, stack.algebraic, stack.nonneg,
                                              stack.bands, stack.plan)
     y_now, yp_now, y_out, yp_out = stack.y_now, stack.yp_now, stack.y_out, stack.yp_out
+    stiff_kh = stack.stiff_kh
     rigid, coefficients, pose, body_state = (bodies.rigid, bodies.coefficients, bodies.pose,
                                              bodies.state)
     k = t_out.shape[0]
@@ -114,5 +115,5 @@ def advance_stack(stack, bodies, t_out, body_dt):
         status[i] = _advance_one(i, model, P, atol, rtol, max_steps, algebraic, nonneg, bands,
                                  plan, D, fy, fyp, lu, piv, sc, cnt, y_now, yp_now, y_out,
                                  yp_out, rigid, coefficients, pose, body_state, t_out[i],
-                                 body_dt)
+                                 body_dt, stiff_kh)
     return status

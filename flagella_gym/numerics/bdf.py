@@ -41,6 +41,10 @@ __all__ = ["BDFSolver", "BDFHistory"]
 #: small, because the window opens where the step size collapsed (IDA then grows it 2x a step).
 FALLBACK_FIRST_STEP = 1e-12
 
+#: Stiff-decay threshold of the error test (:func:`~.bdf_kernel._step`): bound fractions whose
+#: relaxation rate K has K·h above it are not error-tested in that step.  0 turns it off.
+STIFF_KH = float(__import__("os").environ.get("FG_STIFF_KH", "1e4"))
+
 
 @dataclass(frozen=True)
 class BDFHistory:
@@ -82,7 +86,7 @@ class BDFSolver(OutputState):
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
                  nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
-                 structure_params: np.ndarray | None = None):
+                 structure_params: np.ndarray | None = None, stiff_kh: float | None = None):
         n = y0.shape[0]
         self.residual = residual
         self._model = model_number(residual)
@@ -97,7 +101,8 @@ class BDFSolver(OutputState):
         self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
         self.config = kernel.BDFConfig(self._model, self.params, self.atol, self.rtol,
                                        self.algebraic, self.nonnegative, self.lband,
-                                       self.uband, self.plan, int(max_steps))
+                                       self.uband, self.plan, int(max_steps),
+                                       float(STIFF_KH if stiff_kh is None else stiff_kh))
         self.state = kernel.new_state(n, self.lband, self.uband)
         self.stats = SolverStats(extra={"ida_fallbacks": 0})
         self._fallback: DAESolver | None = None

@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..physics.residuals import model_residual
+from ..physics.residuals import model_relaxation, model_residual
 from .banded import band_factor, band_solve, pivots
 
 __all__ = ["BDFState", "BDFConfig", "MAX_ORDER", "new_state", "advance", "advance_outputs",
@@ -104,7 +104,8 @@ class BDFConfig(NamedTuple):
     """What the integrator is told: model number (:mod:`flagella_gym.physics.residuals`),
     parameter vector ``params``, tolerances (``atol`` (n,), ``rtol``), masks (n,) of the
     algebraic and the non-negative unknowns, half-bandwidths, the Jacobian's column plan
-    (:func:`~.sparsity.jacobian_plan`) and the steps allowed per output."""
+    (:func:`~.sparsity.jacobian_plan`), the steps allowed per output and the stiff-decay
+    threshold ``stiff_kh`` (0: off; see :func:`_step`)."""
 
     model: int
     params: np.ndarray
@@ -116,6 +117,7 @@ class BDFConfig(NamedTuple):
     uband: int
     plan: np.ndarray
     max_steps: int
+    stiff_kh: float
 
 
 def new_state(n: int, lband: int, uband: int) -> BDFState:
@@ -231,17 +233,19 @@ def _factor(fy, fyp, c, lband, uband, lu, piv, cnt) -> int:
 
 
 @numba.njit(cache=True)
-def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_scale, sc,
-            y, yp, d, r, dy, cnt):
+def _newton(model, p, t_new, y_pred, y_init, c, psi, lu, piv, lband, uband, scale, dy_scale,
+            sc, y, yp, d, r, dy, cnt):
     """Corrector iterations with IDA's convergence test; returns (converged, iterations).
 
     Converged when ss·‖Δ‖ ≤ 0.33 (norm in units of the error tolerance), ss = ρ/(1 − ρ)
     from the observed contraction rate ρ (remembered across steps, 20 after a new matrix);
-    diverged when ρ > 0.9 or after four iterations.  On exit y = y⁽⁰⁾ + d.
+    diverged when ρ > 0.9 or after four iterations.  Starts from ``y_init`` (the predictor
+    y⁽⁰⁾, or a guess for the same BDF equations); on exit y = y⁽⁰⁾ + d.
     """
     n = y.size
-    d[:] = 0.0
-    y[:] = y_pred
+    for i in range(n):
+        d[i] = y_init[i] - y_pred[i]
+    y[:] = y_init
     first_norm = 1.0
     converged = False
     k = 0
@@ -283,6 +287,50 @@ def _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband, uband, scale, dy_sc
     return converged, k + 1
 
 
+#: A bound-constrained unknown whose relaxation rate at the prediction has K·h at least this is
+#: a candidate for a detached start (see :func:`_detached_guess`).
+RUNAWAY_KH = 0.01
+
+
+@numba.njit(cache=True)
+def _detached_guess(model, p, y_last, y_pred, h, nonneg, errmask, stiff_kh, rates,
+                    guess) -> int:
+    """Newton's start for a retried step across a runaway collapse; returns how many unknowns
+    it moves (0: no such start).
+
+    A non-negative unknown with K·h ≥ RUNAWAY_KH at the last accepted state ``y_last`` or at
+    the prediction is put at its bound 0 in ``guess`` if
+    its rate K there has K·h > ``stiff_kh``: the BDF equations then have a root on the stiff
+    (quasi-steady) branch, which Newton started from the predictor does not reach when the
+    fast unknown is on an unstable branch (a motor team whose detachment speeds up the shear
+    rate that detaches it).  ``rates`` (n,) is scratch."""
+    n = y_pred.size
+    model_relaxation(model, y_last, p, rates)
+    count = 0
+    for i in range(n):
+        guess[i] = y_pred[i]
+        if nonneg[i] and errmask[i] and y_pred[i] != 0.0 and rates[i] * h >= RUNAWAY_KH:
+            guess[i] = 0.0
+            count += 1
+    model_relaxation(model, y_pred, p, rates)
+    for i in range(n):
+        if (nonneg[i] and errmask[i] and guess[i] != 0.0 and y_pred[i] != 0.0
+                and rates[i] * h >= RUNAWAY_KH):
+            guess[i] = 0.0
+            count += 1
+    if count == 0:
+        return 0
+    model_relaxation(model, guess, p, rates)
+    count = 0
+    for i in range(n):
+        if guess[i] != y_pred[i]:
+            if rates[i] * h > stiff_kh:
+                count += 1
+            else:
+                guess[i] = y_pred[i]
+    return count
+
+
 @numba.njit(cache=True)
 def _start(D, sc, atol, rtol, errmask, n_err, scale):
     """Choose the first step after a (re)start: IDA's rule ‖h y'‖ ≤ ½ with h ≤ 1e-3 τ (IDA
@@ -304,9 +352,16 @@ def _start(D, sc, atol, rtol, errmask, n_err, scale):
 
 @numba.njit(cache=True)
 def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, nonneg,
-          lband, uband, plan, work, small):
+          lband, uband, plan, work, small, stiff_kh, stepmask):
     """One accepted BDF step (with as many rejected tries as it takes).  Returns a status.
-    ``work`` (12, n) and ``small`` (4, 6, 6) are scratch."""
+    ``work`` (14, n), ``small`` (4, 6, 6) and ``stepmask`` (n,) are scratch.
+
+    Stiff decay (``stiff_kh`` > 0): a differential unknown whose own relaxation rate K at the
+    corrected state (:func:`~flagella_gym.physics.residuals.model_relaxation`) has K·h >
+    ``stiff_kh`` is left out of this try's error test and of the order and step selection, as
+    the algebraic unknowns are: BDF's corrector puts it on its quasi-steady manifold to
+    O(1/(K h)), and its predictor-corrector difference measures a boundary layer the method
+    need not resolve (a motor team detaching at rates ~1e20/τ)."""
     n = D.shape[1]
     y_pred, psi, scale, y, yp, d, r, dy = (work[0], work[1], work[2], work[3], work[4],
                                            work[5], work[6], work[7])
@@ -318,9 +373,18 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
         _change_d(D, order, min_step / h, small)
         h = min_step
         sc[S_NEQ] = 0
+        if stiff_kh > 0.0 and order == 1:
+            # A start whose step the floor lengthened (a motor team detaching at ~1e30/τ
+            # right after a restart): h y' would predict far below the bound; predict the
+            # bound instead (it enters the NDF corrector through the predictor).
+            for i in range(n):
+                if nonneg[i] and D[0, i] + D[1, i] < 0.0:
+                    D[1, i] = -D[0, i]
     current_jac = False
     n_iter = 0
     n_fail = 0
+    jump = False        # this try starts Newton from a detached guess (_detached_guess)
+    y_init = y_pred
     while True:
         if h < min_step:
             sc[S_H] = h         # keep (D, h, order) consistent for a hand-over from here
@@ -338,14 +402,18 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             for j in range(1, order + 1):
                 acc += _GAMMA[j] * D[j, i]
             psi[i] = acc / _ALPHA[order]
+        y_init = y_pred
+        if jump:
+            y_init = work[13]
+            sc[S_JAC] = 0.0     # a Jacobian at the guess: the unknowns moved by e^40 in rate
         converged = False
         while not converged:
             if sc[S_JAC] == 0.0:
                 for i in range(n):
-                    yp[i] = psi[i] / c
-                model_residual(model, t_new, y_pred, yp, r, p)
+                    yp[i] = (y_init[i] - y_pred[i] + psi[i]) / c
+                model_residual(model, t_new, y_init, yp, r, p)
                 cnt[C_RES] += 1
-                _jacobian(model, p, t_new, y_pred, yp, r, c, scale, uband, plan, fy, fyp, cnt,
+                _jacobian(model, p, t_new, y_init, yp, r, c, scale, uband, plan, fy, fyp, cnt,
                           work[8:12])
                 sc[S_JAC] = 1.0
                 sc[S_LU_C] = 0.0
@@ -361,9 +429,9 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             if c != sc[S_C_LAST]:
                 sc[S_SS] = 100.0    # as IDA: a new c voids the remembered contraction rate
                 sc[S_C_LAST] = c
-            converged, n_iter = _newton(model, p, t_new, y_pred, c, psi, lu, piv, lband,
-                                        uband, scale, 2.0 / (1.0 + ratio), sc, y, yp, d, r,
-                                        dy, cnt)
+            converged, n_iter = _newton(model, p, t_new, y_pred, y_init, c, psi, lu, piv,
+                                        lband, uband, scale, 2.0 / (1.0 + ratio), sc, y, yp,
+                                        d, r, dy, cnt)
             if not converged:
                 if current_jac:
                     break
@@ -373,6 +441,11 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # y' = (d + ψ)/c, which changes with the step).
             sc[S_JAC] = 0.0
             cnt[C_NEWTON] += 1
+            if not jump and stiff_kh > 0.0 and _detached_guess(
+                    model, p, D[0], y_pred, h, nonneg, errmask, stiff_kh, work[12], work[13]) > 0:
+                jump = True     # retry this step size from the stiff branch
+                continue
+            jump = False
             n_fail += 1
             if n_fail >= 3 and order > 1:
                 order = 1
@@ -384,7 +457,16 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
         for i in range(n):
             scale[i] = atol[i] + rtol * abs(y[i])
-        error_norm = _ERROR_CONST[order] * _rms(d, scale, errmask, n_err)
+        chk, n_chk = errmask, n_err
+        if stiff_kh > 0.0:
+            rates = work[12]
+            model_relaxation(model, y, p, rates)
+            n_chk = 0
+            for i in range(n):
+                stepmask[i] = errmask[i] and not (rates[i] * h > stiff_kh)
+                n_chk += stepmask[i]
+            chk = stepmask
+        error_norm = _ERROR_CONST[order] * _rms(d, scale, chk, n_chk)
         negative = False
         for i in range(n):
             if nonneg[i] and y[i] < -scale[i]:
@@ -395,6 +477,11 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # to order 1 -- the step history no longer describes a solution that changed
             # character (a motor team detaching at once), and BDF1 is L-stable.
             cnt[C_ERR] += 1
+            if not jump and stiff_kh > 0.0 and _detached_guess(
+                    model, p, D[0], y_pred, h, nonneg, errmask, stiff_kh, work[12], work[13]) > 0:
+                jump = True     # retry this step size from the stiff branch
+                continue
+            jump = False
             n_fail += 1
             factor = 0.25
             if n_fail == 1 and not negative:
@@ -422,10 +509,10 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
     # Order and step-size selection from the error estimates at orders k − 1, k, k + 1.
     err_m = np.inf
     if order > 1:
-        err_m = _ERROR_CONST[order - 1] * _rms(D[order], scale, errmask, n_err)
+        err_m = _ERROR_CONST[order - 1] * _rms(D[order], scale, chk, n_chk)
     err_p = np.inf
     if order < MAX_ORDER:
-        err_p = _ERROR_CONST[order + 1] * _rms(D[order + 2], scale, errmask, n_err)
+        err_p = _ERROR_CONST[order + 1] * _rms(D[order + 2], scale, chk, n_chk)
     best, delta = 0.0, 0
     for j, e in enumerate((err_m, error_norm, err_p)):
         f = np.inf if e == 0.0 else e ** (-1.0 / (order + j))
@@ -473,7 +560,8 @@ def advance(cfg, st, t_out, y_out, yp_out):
     for i in range(n):
         errmask[i] = not cfg.algebraic[i]
         n_err += errmask[i]
-    work = np.empty((12, n))
+    work = np.empty((14, n))
+    stepmask = np.empty(n, dtype=np.bool_)
     small = np.empty((4, MAX_ORDER + 1, MAX_ORDER + 1))
     if sc[S_START] != 0.0:
         _start(D, sc, cfg.atol, cfg.rtol, errmask, n_err, work[0])
@@ -483,7 +571,7 @@ def advance(cfg, st, t_out, y_out, yp_out):
             return TOO_MANY_STEPS
         status = _step(cfg.model, cfg.params, D, st.fy, st.fyp, st.lu, st.piv, sc, st.cnt,
                        cfg.atol, cfg.rtol, errmask, n_err, cfg.nonneg, cfg.lband, cfg.uband,
-                       cfg.plan, work, small)
+                       cfg.plan, work, small, cfg.stiff_kh, stepmask)
         if status != OK:
             return status
         steps += 1

@@ -26,7 +26,7 @@ class BDFStack(NamedTuple):
     Attributes:
         state: a :class:`BDFState` whose arrays have a leading axis k.
         params (k, n_p), atol (k, n), rtol (k,), max_steps (k,): per-solver configuration.
-        model, algebraic (n,), nonneg (n,), bands (2,), plan: shared configuration.
+        model, algebraic (n,), nonneg (n,), bands (2,), plan, stiff_kh: shared configuration.
         y_now, yp_now (k, n): the solvers' current outputs; y_out, yp_out (k, n): buffers.
     """
 
@@ -44,6 +44,7 @@ class BDFStack(NamedTuple):
     yp_now: np.ndarray
     y_out: np.ndarray
     yp_out: np.ndarray
+    stiff_kh: float
 
 
 def stack_key(solver: BDFSolver) -> tuple[int, int]:
@@ -63,7 +64,7 @@ def gather(solvers: Sequence[BDFSolver]) -> BDFStack:
                     first.algebraic, first.nonneg,
                     np.array([first.lband, first.uband], dtype=np.int64), first.plan,
                     np.stack([s.y for s in solvers]), np.stack([s.yp for s in solvers]),
-                    np.empty((k, n)), np.empty((k, n)))
+                    np.empty((k, n)), np.empty((k, n)), first.stiff_kh)
 
 
 def scatter(stack: BDFStack, solvers: Sequence[BDFSolver], reached: np.ndarray,

@@ -43,11 +43,11 @@ import numpy as np
 
 from ..parameters import SwimmerParams
 from .hydro import head_drag
-from .motors import equilibrium_bound_fraction, motor_rates
+from .motors import equilibrium_bound_fraction, motor_rates, motor_relaxation
 from .rd import DRAG_FLOOR
 
 __all__ = ["NV", "HEAD", "X0", "Y0", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
-           "pack_params", "residual", "algebraic_mask", "motor_mask",
+           "pack_params", "residual", "relaxation_rates", "algebraic_mask", "motor_mask",
            "shape_mask", "unpack", "initial_guess"]
 
 #: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
@@ -158,6 +158,36 @@ def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
     r[6] = yp[k + NM] - dm
     r[7] = sp4 * v_n - (ns0 + t0 * gs0)                     # base moves with the flagellum
     r[8] = sp4 * v_t - 2.0 * (ts0 - n0 * gs0)
+
+
+@numba.njit(cache=True)
+def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Each unknown's own relaxation rate at the state y (tip first), per τ, into ``out``
+    (7m + 2,): η + (1 − η) e^{f*(1 ± ζ V)} for the bound fractions (V the shear rate of the
+    moment balance, 0 at the base, as in :func:`residual`), 0 elsewhere (not reported)."""
+    _relaxation_head_first(y[::-1], p, out[::-1])
+
+
+@numba.njit(cache=True)
+def _relaxation_head_first(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
+    lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
+    m = (y.shape[0] - HEAD) // NV
+    out[:] = 0.0
+    for i in range(m):
+        k = HEAD + NV * i
+        rate = 0.0
+        if i > 0:
+            g, npl, nmi, n_c = y[k + G], y[k + NP], y[k + NM], y[k + FN]
+            g_prev = _gamma(y, i - 1)
+            g_next = g_prev + 2.0 * h * curv if i == m - 1 else y[k + NV + G]
+            gss = (g_next - 2.0 * g + g_prev) / (h * h)
+            drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + n_c
+            drag = mu_a * zeta * (npl + nmi) + lam
+            if drag == 0.0:
+                drag = DRAG_FLOOR
+            rate = drive / drag
+        out[k + NP], out[k + NM] = motor_relaxation(rate, eta, f_star, zeta, feedback)
 
 
 def _node_mask(points: int, slots: list[int], head: bool = False) -> np.ndarray:

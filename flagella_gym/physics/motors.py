@@ -13,7 +13,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["equilibrium_bound_fraction", "motor_rates", "EXPONENT_CAP"]
+__all__ = ["equilibrium_bound_fraction", "motor_rates", "motor_relaxation", "EXPONENT_CAP"]
 
 #: Largest exponent evaluated in the detachment rate.  Newton iterates far from the solution
 #: can carry absurd shear rates; capping keeps the residual finite so the solver just cuts its step.
@@ -39,6 +39,21 @@ def motor_rates(n_plus: float, n_minus: float, shear_rate: float, eta: float, f_
     dn_plus = eta * (1.0 - n_plus) - detach * n_plus * math.exp(a_plus)
     dn_minus = eta * (1.0 - n_minus) - detach * n_minus * math.exp(a_minus)
     return dn_plus, dn_minus
+
+
+@numba.njit(cache=True, inline="always")
+def motor_relaxation(shear_rate: float, eta: float, f_star: float, zeta: float,
+                     feedback: bool) -> tuple[float, float]:
+    """The teams' own relaxation rates η + (1 − η) e^{f*(1 ± ζ γ_t)} per τ (−∂ṅ±/∂n± at
+    fixed shear rate), exponent capped as in :func:`motor_rates`."""
+    if feedback:
+        a_plus = min(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP)
+        a_minus = min(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP)
+    else:
+        a_plus = f_star
+        a_minus = f_star
+    detach = 1.0 - eta
+    return eta + detach * math.exp(a_plus), eta + detach * math.exp(a_minus)
 
 
 def motor_rates_array(n_plus: np.ndarray, n_minus: np.ndarray, shear_rate: np.ndarray,

@@ -26,10 +26,11 @@ import numba
 import numpy as np
 
 from ..parameters import MotorParams
-from .motors import equilibrium_bound_fraction, motor_rates, motor_rates_array
+from .motors import (equilibrium_bound_fraction, motor_rates, motor_rates_array,
+                     motor_relaxation)
 
 __all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
-           "residual", "node_drive_drag", "shear_rate", "shear_rate_into", "pack_state",
+           "residual", "relaxation_rates", "node_drive_drag", "shear_rate", "shear_rate_into", "pack_state",
            "initial_state", "algebraic_mask", "motor_mask", "unpack"]
 
 #: Per-node unknowns, in storage order.
@@ -99,6 +100,26 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
         dp, dm = motor_rates(y[k + 1], y[k + 2], rate, eta, f_star, zeta, feedback)
         r[k + 1] = yp[k + 1] - dp
         r[k + 2] = yp[k + 2] - dm
+
+
+@numba.njit(cache=True)
+def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Each unknown's own relaxation rate at the state y, per τ, into ``out`` (3m,): for the
+    bound fractions K = η + (1 − η) e^{f*(1 ± ζ V)} (∂F/∂n± over ∂F/∂n±', the motor team's
+    attachment plus detachment rate at the shear rate V the moment balance gives), 0 for γ
+    (not reported).  The BDF kernel's stiff-decay error test reads it (see
+    :func:`flagella_gym.numerics.bdf_kernel.advance`)."""
+    eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
+    m = y.shape[0] // NV
+    for i in range(m):
+        k = NV * i
+        if i == 0:
+            rate = -y[k]
+        else:
+            drive, drag = node_drive_drag(y, i, m, p)
+            rate = drive / drag
+        out[k] = 0.0
+        out[k + 1], out[k + 2] = motor_relaxation(rate, eta, f_star, zeta, feedback)
 
 
 @numba.njit(cache=True)

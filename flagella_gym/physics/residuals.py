@@ -12,7 +12,7 @@ import numpy as np
 
 from . import chemoeh, rd
 
-__all__ = ["RD", "CHEMOEH", "model_residual", "model_number"]
+__all__ = ["RD", "CHEMOEH", "model_residual", "model_relaxation", "model_number"]
 
 RD, CHEMOEH = 0, 1
 _NUMBERS = {rd.residual: RD, chemoeh.residual: CHEMOEH}
@@ -26,6 +26,17 @@ def model_residual(model: int, t: float, y: np.ndarray, yp: np.ndarray, r: np.nd
         rd.residual(t, y, yp, r, p)
     else:
         chemoeh.residual(t, y, yp, r, p)
+
+
+@numba.njit(cache=True)
+def model_relaxation(model: int, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Each unknown's own relaxation rate |∂F_i/∂y_i| / |∂F_i/∂y_i'| at the state y (per τ;
+    0 where the model does not report one) of model ``model``, written into out: the
+    stiffness the BDF kernel's error test compares with 1/h."""
+    if model == RD:
+        rd.relaxation_rates(y, p, out)
+    else:
+        chemoeh.relaxation_rates(y, p, out)
 
 
 def model_number(residual) -> int:
