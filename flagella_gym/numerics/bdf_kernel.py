@@ -318,16 +318,19 @@ def _detached_guess(model, p, y_last, y_pred, h, nonneg, errmask, stiff_kh, rate
                 and rates[i] * h >= RUNAWAY_KH):
             guess[i] = 0.0
             count += 1
-    if count == 0:
-        return 0
-    model_relaxation(model, guess, p, rates)
-    count = 0
-    for i in range(n):
-        if guess[i] != y_pred[i]:
-            if rates[i] * h > stiff_kh:
-                count += 1
-            else:
-                guess[i] = y_pred[i]
+    # Keep those stiff at the guess; twice, since each moved unknown changes its neighbours'
+    # rates (a node's two teams both at 0 would leave no drag at all).
+    for _ in range(2):
+        if count == 0:
+            return 0
+        model_relaxation(model, guess, p, rates)
+        count = 0
+        for i in range(n):
+            if guess[i] != y_pred[i]:
+                if rates[i] * h > stiff_kh:
+                    count += 1
+                else:
+                    guess[i] = y_pred[i]
     return count
 
 
