@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from .models import Model, get_model
-from .numerics.bdf import BDFHistory, BDFSolver
+from .numerics.bdf import STIFF_KH, BDFHistory, BDFSolver
 from .numerics.ida import DAESolver
 from .numerics.solver import SolverFailure
 from .parameters import MotorParams, check_range, parameter, validate
@@ -51,6 +51,10 @@ class SolverOptions:
     integrator: str = parameter("bdf", "compiled variable-order BDF (hands the rare "
                                 "sub-resolution transients to IDA) or SUNDIALS IDA throughout",
                                 choices=("bdf", "ida"))
+    stiff_decay: float = parameter(STIFF_KH, "BDF only: a bound fraction whose relaxation "
+                                   "rate K has K·h above this leaves the error test (stiff "
+                                   "decay: runaway detachment passed, not resolved); 0 = off",
+                                   low=0.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -97,7 +101,8 @@ class Snapshot:
 def _solver(model: Model, params: MotorParams, options: SolverOptions, t: float,
             y: np.ndarray, yp: np.ndarray) -> BDFSolver | DAESolver:
     points = options.points
-    extra = ({"structure_params": model.structure_params(points)}
+    extra = ({"structure_params": model.structure_params(points),
+              "stiff_kh": options.stiff_decay}
              if options.integrator == "bdf" else {})
     return INTEGRATORS[options.integrator](
         model.residual, model.pack_params(params, points), t, y, yp, lband=model.lband,

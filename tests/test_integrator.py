@@ -2,8 +2,10 @@
 change the trajectory, snapshots inside an IDA hand-over window."""
 
 import pickle
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 import flagella_gym  # noqa: F401  (registers the envs)
 from flagella_gym.analysis import r_squared
@@ -26,17 +28,25 @@ def test_bdf_and_ida_reach_the_same_bull_sperm_limit_cycle():
     assert runs["bdf"].attrs["solver_steps"] > 0
 
 
-def test_bdf_output_times_do_not_change_the_trajectory():
+#: Without stiff decay the compiled BDF hands the bull-sperm set's runaway detachments to IDA
+#: (about one window per 2.5 τ): the tests of the hand-over machinery run so.
+HANDING_OVER = SolverOptions(stiff_decay=0.0)
+
+
+@pytest.mark.parametrize("options", [SolverOptions(), HANDING_OVER],
+                         ids=["stiff-decay", "ida-windows"])
+def test_bdf_output_times_do_not_change_the_trajectory(options):
     """Outputs are interpolated and IDA windows start from accepted steps only: a run advanced
-    in odd chunks equals the one-piece run bit for bit (15 τ include an IDA hand-over)."""
+    in odd chunks equals the one-piece run bit for bit (15 τ include runaway detachments:
+    passed by stiff decay, or IDA hand-overs without it)."""
     params = preset("bull-sperm")
-    whole = Simulation("rd", params)
+    whole = Simulation("rd", params, options)
     whole.advance(15.0)
-    pieces = Simulation("rd", params)
+    pieces = Simulation("rd", params, options)
     for t in np.arange(0.37, 15.0, 0.37):
         pieces.advance(float(t))
     pieces.advance(15.0)
-    assert whole.statistics()["ida_fallbacks"] >= 1
+    assert (whole.statistics()["ida_fallbacks"] >= 1) == (options.stiff_decay == 0.0)
     np.testing.assert_array_equal(whole.state[0], pieces.state[0])
 
 
@@ -45,7 +55,7 @@ def test_snapshot_inside_an_ida_window_changes_nothing():
     reuses its IDA object, the copy starts a new one): the original continues as an untouched
     twin, and the restored copy (which re-runs the window from its start) exactly as both."""
     params = preset("bull-sperm")
-    twin, sim = Simulation("rd", params), Simulation("rd", params)
+    twin, sim = Simulation("rd", params, HANDING_OVER), Simulation("rd", params, HANDING_OVER)
     t = 0.0
     while not (sim.solver.in_ida_window and sim.statistics()["ida_fallbacks"] == 2):
         t += 2e-4
@@ -60,3 +70,32 @@ def test_snapshot_inside_an_ida_window_changes_nothing():
     np.testing.assert_array_equal(sim.state[0], twin.state[0])
     np.testing.assert_array_equal(copy.state[0], twin.state[0])
     assert copy.statistics()["steps"] == twin.statistics()["steps"]
+
+
+def test_stiff_decay_passes_a_runaway_collapse_without_ida():
+    """The failure examined in docs/wellposedness.md (decoupled swimmer at the span maxima, C
+    switched from −1.5 to +1.5; its beat is this RD state): 1.4e-3 τ after the restart the
+    tip's plus team runs away (detachment rate 1e6 → 1e20 /τ).  Resolving it, the BDF step
+    collapses, and IDA, handed the collapse, fails at h ≈ 4e-18; with stiff decay the
+    compiled BDF passes it alone and the team lands detached."""
+    from flagella_gym.numerics.solver import SolverFailure
+    from flagella_gym.parameters import MotorParams
+    from flagella_gym.simulation import Snapshot
+    data = np.load(Path(__file__).parent / "data" / "rd_runaway_collapse.npz")
+    params = MotorParams(mu=float(data["mu"]), mu_a=float(data["mu_a"]), eta=float(data["eta"]),
+                         zeta=float(data["zeta"]), curvature=float(data["curvature"]))
+    t0 = float(data["t"])
+
+    def restored(options):
+        return Simulation.restore(Snapshot("rd", params, options, t0, data["y"], data["yp"],
+                                           np.zeros(3)))
+
+    with pytest.raises(SolverFailure):
+        restored(SolverOptions(points=51, stiff_decay=0.0)).advance(t0 + 0.01)
+    sim = restored(SolverOptions(points=51))
+    sim.advance(t0 + 0.01)
+    assert sim.statistics()["ida_fallbacks"] == 0
+    f = sim.fields()
+    for n in (f["n_plus"], f["n_minus"]):
+        assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
+    assert f["n_plus"][-1] < 1e-6 < f["n_minus"][-1]

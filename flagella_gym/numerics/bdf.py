@@ -43,7 +43,7 @@ FALLBACK_FIRST_STEP = 1e-12
 
 #: Stiff-decay threshold of the error test (:func:`~.bdf_kernel._step`): bound fractions whose
 #: relaxation rate K has K·h above it are not error-tested in that step.  0 turns it off.
-STIFF_KH = float(__import__("os").environ.get("FG_STIFF_KH", "1e4"))
+STIFF_KH = 1e4
 
 
 @dataclass(frozen=True)
