@@ -12,8 +12,10 @@ Where the step size collapses to the time resolution -- a motor team detaching a
 ~1e14/τ as a detachment front reaches the tip -- the solver hands a short window
 (``fallback_span`` τ from its last accepted step) to SUNDIALS IDA, which resolves such events,
 and resumes after it.  So the compiled path is as robust as IDA;
-``statistics()["ida_fallbacks"]`` counts the hand-overs (at the bull-sperm set about one per
-2.5 τ, RD and chemoEH alike; at the grid's costliest corners one per 0.08 τ).
+``statistics()["ida_fallbacks"]`` counts the hand-overs.  With stiff decay (``stiff_kh``,
+:data:`STIFF_KH` by default; see :func:`.bdf_kernel._step`) most such runaways are passed by
+the BDF itself (none at the bull-sperm set in 20 τ, RD and chemoEH, against 6 each without);
+the hand-over remains for what it cannot pass (states at the detachment exponent's cap).
 
 The integrator's state and configuration are the kernel's named structures (``state``, a
 :class:`~.bdf_kernel.BDFState`; ``config``, a :class:`~.bdf_kernel.BDFConfig`), so many solvers
@@ -76,7 +78,8 @@ class BDFSolver(OutputState):
     unknowns kept ≥ 0, and the steps allowed per :meth:`advance`.  The Jacobian's column
     groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`), probed at
     ``structure_params`` (default ``params``; pass a set with every coupling on, see
-    :meth:`flagella_gym.models.ModelAdapter.structure_params`).
+    :meth:`flagella_gym.models.ModelAdapter.structure_params`).  ``stiff_kh``: the stiff-decay
+    threshold (default :data:`STIFF_KH`; 0 = off).
     """
 
     #: Simulated time (τ) integrated by IDA after a step-size collapse before BDF resumes.

@@ -30,7 +30,8 @@ from .motors import (equilibrium_bound_fraction, motor_rates, motor_rates_array,
                      motor_relaxation)
 
 __all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
-           "residual", "relaxation_rates", "node_drive_drag", "shear_rate", "shear_rate_into", "pack_state",
+           "residual", "relaxation_rates", "node_drive_drag", "shear_rate", "shear_rate_into",
+           "pack_state",
            "initial_state", "algebraic_mask", "motor_mask", "unpack"]
 
 #: Per-node unknowns, in storage order.
