@@ -293,29 +293,22 @@ RUNAWAY_KH = 0.01
 
 
 @numba.njit(cache=True)
-def _detached_guess(model, p, y_last, y_pred, h, nonneg, errmask, stiff_kh, rates,
+def _detached_guess(model, p, rates_last, y_pred, h, nonneg, errmask, stiff_kh, rates,
                     guess) -> int:
     """Newton's start for a retried step across a runaway collapse; returns how many unknowns
     it moves (0: no such start).
 
-    A non-negative unknown with K·h ≥ RUNAWAY_KH at the last accepted state ``y_last`` or at
-    the prediction is put at its bound 0 in ``guess`` if
+    A non-negative unknown with K·h ≥ RUNAWAY_KH at the last accepted state (its rates
+    ``rates_last``) is put at its bound 0 in ``guess`` if
     its rate K there has K·h > ``stiff_kh``: the BDF equations then have a root on the stiff
     (quasi-steady) branch, which Newton started from the predictor does not reach when the
     fast unknown is on an unstable branch (a motor team whose detachment speeds up the shear
     rate that detaches it).  ``rates`` (n,) is scratch."""
     n = y_pred.size
-    model_relaxation(model, y_last, p, rates)
     count = 0
     for i in range(n):
         guess[i] = y_pred[i]
-        if nonneg[i] and errmask[i] and y_pred[i] != 0.0 and rates[i] * h >= RUNAWAY_KH:
-            guess[i] = 0.0
-            count += 1
-    model_relaxation(model, y_pred, p, rates)
-    for i in range(n):
-        if (nonneg[i] and errmask[i] and guess[i] != 0.0 and y_pred[i] != 0.0
-                and rates[i] * h >= RUNAWAY_KH):
+        if nonneg[i] and errmask[i] and y_pred[i] != 0.0 and rates_last[i] * h >= RUNAWAY_KH:
             guess[i] = 0.0
             count += 1
     # Keep those stiff at the guess; twice, since each moved unknown changes its neighbours'
@@ -332,6 +325,15 @@ def _detached_guess(model, p, y_last, y_pred, h, nonneg, errmask, stiff_kh, rate
                 else:
                     guess[i] = y_pred[i]
     return count
+
+
+@numba.njit(cache=True)
+def _rates_at(model, p, y, rates):
+    """The relaxation rates at y in ``rates``, evaluated once: ``rates[0]`` NaN means not yet
+    (the model writes every entry)."""
+    if math.isnan(rates[0]):
+        model_relaxation(model, y, p, rates)
+    return rates
 
 
 @numba.njit(cache=True)
@@ -357,12 +359,13 @@ def _start(D, sc, atol, rtol, errmask, n_err, scale):
 def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, nonneg,
           lband, uband, plan, work, small, stiff_kh, stepmask):
     """One accepted BDF step (with as many rejected tries as it takes).  Returns a status.
-    ``work`` (14, n), ``small`` (4, 6, 6) and ``stepmask`` (n,) are scratch.
+    ``work`` (15, n), ``small`` (4, 6, 6) and ``stepmask`` (n,) are scratch.
 
-    Stiff decay (``stiff_kh`` > 0): a differential unknown whose own relaxation rate K at the
-    corrected state (:func:`~flagella_gym.physics.residuals.model_relaxation`) has K·h >
-    ``stiff_kh`` is left out of this try's error test and of the order and step selection, as
-    the algebraic unknowns are: BDF's corrector puts it on its quasi-steady manifold to
+    Stiff decay (``stiff_kh`` > 0): in a try that fails the error test, a differential unknown
+    whose own relaxation rate K at the corrected state
+    (:func:`~flagella_gym.physics.residuals.model_relaxation`) has K·h > ``stiff_kh`` is left
+    out of the test (and, if the step is accepted, of the order and step selection), as the
+    algebraic unknowns are: BDF's corrector puts it on its quasi-steady manifold to
     O(1/(K h)), and its predictor-corrector difference measures a boundary layer the method
     need not resolve (a motor team detaching at rates ~1e20/τ)."""
     n = D.shape[1]
@@ -387,6 +390,7 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
     n_iter = 0
     n_fail = 0
     jump = False        # this try starts Newton from a detached guess (_detached_guess)
+    work[14, 0] = np.nan    # the rates at D[0], when first needed (_rates_at)
     y_init = y_pred
     while True:
         if h < min_step:
@@ -445,7 +449,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             sc[S_JAC] = 0.0
             cnt[C_NEWTON] += 1
             if not jump and stiff_kh > 0.0 and _detached_guess(
-                    model, p, D[0], y_pred, h, nonneg, errmask, stiff_kh, work[12], work[13]) > 0:
+                    model, p, _rates_at(model, p, D[0], work[14]), y_pred, h, nonneg,
+                    errmask, stiff_kh, work[12], work[13]) > 0:
                 jump = True     # retry this step size from the stiff branch
                 continue
             jump = False
@@ -461,15 +466,19 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
         for i in range(n):
             scale[i] = atol[i] + rtol * abs(y[i])
         chk, n_chk = errmask, n_err
-        if stiff_kh > 0.0:
+        error_norm = _ERROR_CONST[order] * _rms(d, scale, chk, n_chk)
+        if error_norm > 1.0 and stiff_kh > 0.0:
+            # Only a step that fails looks for stiff unknowns (one evaluation of the rates
+            # costs about a residual's): the others take the steps they took without.
             rates = work[12]
             model_relaxation(model, y, p, rates)
-            n_chk = 0
+            n_stiff = 0
             for i in range(n):
                 stepmask[i] = errmask[i] and not (rates[i] * h > stiff_kh)
-                n_chk += stepmask[i]
-            chk = stepmask
-        error_norm = _ERROR_CONST[order] * _rms(d, scale, chk, n_chk)
+                n_stiff += stepmask[i]
+            if n_stiff < n_err:
+                chk, n_chk = stepmask, n_stiff
+                error_norm = _ERROR_CONST[order] * _rms(d, scale, chk, n_chk)
         negative = False
         for i in range(n):
             if nonneg[i] and y[i] < -scale[i]:
@@ -481,7 +490,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # character (a motor team detaching at once), and BDF1 is L-stable.
             cnt[C_ERR] += 1
             if not jump and stiff_kh > 0.0 and _detached_guess(
-                    model, p, D[0], y_pred, h, nonneg, errmask, stiff_kh, work[12], work[13]) > 0:
+                    model, p, _rates_at(model, p, D[0], work[14]), y_pred, h, nonneg,
+                    errmask, stiff_kh, work[12], work[13]) > 0:
                 jump = True     # retry this step size from the stiff branch
                 continue
             jump = False
@@ -563,7 +573,7 @@ def advance(cfg, st, t_out, y_out, yp_out):
     for i in range(n):
         errmask[i] = not cfg.algebraic[i]
         n_err += errmask[i]
-    work = np.empty((14, n))
+    work = np.empty((15, n))
     stepmask = np.empty(n, dtype=np.bool_)
     small = np.empty((4, MAX_ORDER + 1, MAX_ORDER + 1))
     if sc[S_START] != 0.0:
