@@ -14,7 +14,9 @@ failure handling (cuts by 4 after repeated failures, order 1 after the third, a 
 re-evaluated at the new step after a convergence failure) and the reuse of a factored matrix
 while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (difference
 quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic
-unknowns are excluded from the error test, as IDA's ``suppressalg``.
+unknowns are excluded from the error test, as IDA's ``suppressalg``; with stiff decay
+(``BDFConfig.stiff_kh``), so are, in a try that fails, the bound fractions the step has made
+stiff, and such a try is repeated once from a detached start (see :func:`_step`).
 
 The integrator's state is a :class:`BDFState` (named arrays: the difference array, the
 Jacobian halves, the LU factors, scalars ``sc`` (indices ``S_*``) and counters ``cnt``
