@@ -12,8 +12,10 @@ Where the step size collapses to the time resolution -- a motor team detaching a
 ~1e14/τ as a detachment front reaches the tip -- the solver hands a short window
 (``fallback_span`` τ from its last accepted step) to SUNDIALS IDA, which resolves such events,
 and resumes after it.  So the compiled path is as robust as IDA;
-``statistics()["ida_fallbacks"]`` counts the hand-overs (at the bull-sperm set about one per
-2.5 τ, RD and chemoEH alike; at the grid's costliest corners one per 0.08 τ).
+``statistics()["ida_fallbacks"]`` counts the hand-overs.  With stiff decay (``stiff_kh``,
+:data:`STIFF_KH` by default; see :func:`.bdf_kernel._step`) most such runaways are passed by
+the BDF itself (none at the bull-sperm set in 20 τ, RD and chemoEH, against 6 each without);
+the hand-over remains for what it cannot pass (states at the detachment exponent's cap).
 
 The integrator's state and configuration are the kernel's named structures (``state``, a
 :class:`~.bdf_kernel.BDFState`; ``config``, a :class:`~.bdf_kernel.BDFConfig`), so many solvers
@@ -40,6 +42,10 @@ __all__ = ["BDFSolver", "BDFHistory"]
 #: depend on the output times (IDA would pick 1e-3 of the distance to its first output), and
 #: small, because the window opens where the step size collapsed (IDA then grows it 2x a step).
 FALLBACK_FIRST_STEP = 1e-12
+
+#: Stiff-decay threshold of the error test (:func:`~.bdf_kernel._step`): bound fractions whose
+#: relaxation rate K has K·h above it are not error-tested in that step.  0 turns it off.
+STIFF_KH = 1e4
 
 
 @dataclass(frozen=True)
@@ -72,7 +78,8 @@ class BDFSolver(OutputState):
     unknowns kept ≥ 0, and the steps allowed per :meth:`advance`.  The Jacobian's column
     groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`), probed at
     ``structure_params`` (default ``params``; pass a set with every coupling on, see
-    :meth:`flagella_gym.models.ModelAdapter.structure_params`).
+    :meth:`flagella_gym.models.ModelAdapter.structure_params`).  ``stiff_kh``: the stiff-decay
+    threshold (default :data:`STIFF_KH`; 0 = off).
     """
 
     #: Simulated time (τ) integrated by IDA after a step-size collapse before BDF resumes.
@@ -82,7 +89,7 @@ class BDFSolver(OutputState):
                  yp0: np.ndarray, *, lband: int, uband: int, algebraic: np.ndarray,
                  rtol: float = 1e-6, atol: float | np.ndarray = 1e-8,
                  nonnegative: np.ndarray | None = None, max_steps: int = 100_000,
-                 structure_params: np.ndarray | None = None):
+                 structure_params: np.ndarray | None = None, stiff_kh: float | None = None):
         n = y0.shape[0]
         self.residual = residual
         self._model = model_number(residual)
@@ -97,7 +104,8 @@ class BDFSolver(OutputState):
         self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
         self.config = kernel.BDFConfig(self._model, self.params, self.atol, self.rtol,
                                        self.algebraic, self.nonnegative, self.lband,
-                                       self.uband, self.plan, int(max_steps))
+                                       self.uband, self.plan, int(max_steps),
+                                       float(STIFF_KH if stiff_kh is None else stiff_kh))
         self.state = kernel.new_state(n, self.lband, self.uband)
         self.stats = SolverStats(extra={"ida_fallbacks": 0})
         self._fallback: DAESolver | None = None
