@@ -339,6 +339,16 @@ def _rates_at(model, p, y, rates):
 
 
 @numba.njit(cache=True)
+def _retry_detached(model, p, D, y_pred, h, nonneg, errmask, stiff_kh, work) -> bool:
+    """Whether a failed try is to be retried from a detached start (written to work[13]):
+    stiff decay is on and :func:`_detached_guess` moves some unknown (the rates at the last
+    accepted state D[0] are evaluated once per step into work[14]; work[12] is scratch)."""
+    return stiff_kh > 0.0 and _detached_guess(
+        model, p, _rates_at(model, p, D[0], work[14]), y_pred, h, nonneg, errmask, stiff_kh,
+        work[12], work[13]) > 0
+
+
+@numba.njit(cache=True)
 def _start(D, sc, atol, rtol, errmask, n_err, scale):
     """Choose the first step after a (re)start: IDA's rule ‖h y'‖ ≤ ½ with h ≤ 1e-3 τ (IDA
     would take 1e-3 of the distance to the next output; a fixed bound keeps the trajectory
@@ -450,9 +460,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # y' = (d + ψ)/c, which changes with the step).
             sc[S_JAC] = 0.0
             cnt[C_NEWTON] += 1
-            if not jump and stiff_kh > 0.0 and _detached_guess(
-                    model, p, _rates_at(model, p, D[0], work[14]), y_pred, h, nonneg,
-                    errmask, stiff_kh, work[12], work[13]) > 0:
+            if not jump and _retry_detached(model, p, D, y_pred, h, nonneg, errmask,
+                                            stiff_kh, work):
                 jump = True     # retry this step size from the stiff branch
                 continue
             jump = False
@@ -491,9 +500,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # to order 1 -- the step history no longer describes a solution that changed
             # character (a motor team detaching at once), and BDF1 is L-stable.
             cnt[C_ERR] += 1
-            if not jump and stiff_kh > 0.0 and _detached_guess(
-                    model, p, _rates_at(model, p, D[0], work[14]), y_pred, h, nonneg,
-                    errmask, stiff_kh, work[12], work[13]) > 0:
+            if not jump and _retry_detached(model, p, D, y_pred, h, nonneg, errmask,
+                                            stiff_kh, work):
                 jump = True     # retry this step size from the stiff branch
                 continue
             jump = False

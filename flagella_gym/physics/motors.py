@@ -26,15 +26,21 @@ def equilibrium_bound_fraction(eta: float, f_star: float) -> float:
 
 
 @numba.njit(cache=True, inline="always")
+def _exponents(shear_rate: float, f_star: float, zeta: float,
+               feedback: bool) -> tuple[float, float]:
+    """Detachment exponents f*(1 ± ζ γ_t) of the two teams, capped at EXPONENT_CAP (f* for
+    both without sliding feedback)."""
+    if feedback:
+        return (min(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP),
+                min(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP))
+    return f_star, f_star
+
+
+@numba.njit(cache=True, inline="always")
 def motor_rates(n_plus: float, n_minus: float, shear_rate: float, eta: float, f_star: float,
                 zeta: float, feedback: bool) -> tuple[float, float]:
     """Time derivatives (dn+/dt, dn-/dt) per τ at one node for shear rate γ_t (per τ)."""
-    if feedback:
-        a_plus = min(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP)
-        a_minus = min(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP)
-    else:
-        a_plus = f_star
-        a_minus = f_star
+    a_plus, a_minus = _exponents(shear_rate, f_star, zeta, feedback)
     detach = 1.0 - eta
     dn_plus = eta * (1.0 - n_plus) - detach * n_plus * math.exp(a_plus)
     dn_minus = eta * (1.0 - n_minus) - detach * n_minus * math.exp(a_minus)
@@ -46,12 +52,7 @@ def motor_relaxation(shear_rate: float, eta: float, f_star: float, zeta: float,
                      feedback: bool) -> tuple[float, float]:
     """The teams' own relaxation rates η + (1 − η) e^{f*(1 ± ζ γ_t)} per τ (−∂ṅ±/∂n± at
     fixed shear rate), exponent capped as in :func:`motor_rates`."""
-    if feedback:
-        a_plus = min(f_star * (1.0 + zeta * shear_rate), EXPONENT_CAP)
-        a_minus = min(f_star * (1.0 - zeta * shear_rate), EXPONENT_CAP)
-    else:
-        a_plus = f_star
-        a_minus = f_star
+    a_plus, a_minus = _exponents(shear_rate, f_star, zeta, feedback)
     detach = 1.0 - eta
     return eta + detach * math.exp(a_plus), eta + detach * math.exp(a_minus)
 

@@ -84,6 +84,16 @@ def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float
     return drive, drag
 
 
+@numba.njit(cache=True, inline="always")
+def _node_balance(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float, float, float]:
+    """(shear rate V, drive, drag) at node i: the base condition γ_t(0) = −γ(0) at i = 0
+    (drive −γ(0), drag 1), else the moment balance drag·γ_t = drive solved for V."""
+    if i == 0:
+        return -y[0], -y[0], 1.0
+    drive, drag = node_drive_drag(y, i, m, p)
+    return drive / drag, drive, drag
+
+
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
     """Residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (3m,))."""
@@ -91,13 +101,8 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
     m = y.shape[0] // NV
     for i in range(m):
         k = NV * i
-        if i == 0:
-            rate = -y[k]
-            r[k] = yp[k] - rate
-        else:
-            drive, drag = node_drive_drag(y, i, m, p)
-            rate = drive / drag
-            r[k] = drag * yp[k] - drive
+        rate, drive, drag = _node_balance(y, i, m, p)
+        r[k] = yp[k] - rate if i == 0 else drag * yp[k] - drive
         dp, dm = motor_rates(y[k + 1], y[k + 2], rate, eta, f_star, zeta, feedback)
         r[k + 1] = yp[k + 1] - dp
         r[k + 2] = yp[k + 2] - dm
@@ -114,11 +119,7 @@ def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     m = y.shape[0] // NV
     for i in range(m):
         k = NV * i
-        if i == 0:
-            rate = -y[k]
-        else:
-            drive, drag = node_drive_drag(y, i, m, p)
-            rate = drive / drag
+        rate = _node_balance(y, i, m, p)[0]
         out[k] = 0.0
         out[k + 1], out[k + 2] = motor_relaxation(rate, eta, f_star, zeta, feedback)
 
