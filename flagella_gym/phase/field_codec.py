@@ -3,10 +3,10 @@
 Stored as float32 the three fields of the shipped 9 × 9 × 3 table take 8.7 MB even deflated:
 their phase spectra are broad (the motor fronts), so neither a truncated Fourier series nor
 float16 brings them near "a few MB".  What does: every grid point's samples are rounded to
-16-bit levels between their own minimum and maximum (an error ≤ 7.6e-6 of that point's
+16-bit levels between their own minimum and maximum (an error ≤ 7.7e-6 of that point's
 range; the float32 samples are already 6e-8), and the levels are stored as their second
 differences (along phase, then arclength; exact in modular uint16 arithmetic) compressed
-with LZMA — 2.2 MB for that table.
+with LZMA — 2.2 MB for that table's fields (2.6 MB with the rest).
 
 The rounding happens when a table is assembled (:func:`quantise`), not when it is saved, so a
 table in memory, on disk and read back hold the same numbers bit for bit.
