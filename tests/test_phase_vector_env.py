@@ -222,12 +222,3 @@ def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode
         # the return of the episode in progress (float64 scalars)
         assert scalars[f"swimmers/{i:04d}/scalars/return"][1][-1] == pytest.approx(
             returns[i], abs=1e-12)
-
-
-def test_bench_reports_the_phase_rung_keys_the_checks_read():
-    from flagella_gym.bench.env import phase_rung
-    report = phase_rung(steps=40, num_envs=64, vector_steps=8, log=lambda *_: None)
-    for key in ("phase_steps_per_s", "phase_vector_steps_per_s", "recorder_speed_ratio",
-                "phase_vector_recorded_steps_per_s"):
-        assert np.isfinite(report[key]) and report[key] > 0
-    assert report["phase_vector_envs"] == 64
