@@ -80,6 +80,26 @@ def _gamma(y: np.ndarray, i: int) -> float:
     return 0.0 if i == 0 else y[HEAD + NV * i + G]
 
 
+@numba.njit(cache=True, inline="always")
+def _moment_balance(y: np.ndarray, i: int, m: int, p: np.ndarray
+                    ) -> tuple[float, float, float, float, float]:
+    """At flagellum node i ≥ 1 (head-first storage): (γ_{i−1}, γ_{i+1}, γ_ss, drive, drag) of
+    the moment balance drag·γ_t = drive -- the mirror node γ_{m} = γ_{m−2} + 2hC at the tip
+    (γ_s(1) = C), a drag of exactly 0 replaced by DRAG_FLOOR (the singular limit, see
+    rd.DRAG_FLOOR)."""
+    mu, mu_a, zeta, lam, curv, h = p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_C], p[P_H]
+    k = HEAD + NV * i
+    g, npl, nmi = y[k + G], y[k + NP], y[k + NM]
+    g_prev = _gamma(y, i - 1)
+    g_next = g_prev + 2.0 * h * curv if i == m - 1 else y[k + NV + G]
+    gss = (g_next - 2.0 * g + g_prev) / (h * h)
+    drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + y[k + FN]
+    drag = mu_a * zeta * (npl + nmi) + lam
+    if drag == 0.0:
+        drag = DRAG_FLOOR
+    return g_prev, g_next, gss, drive, drag
+
+
 @numba.njit(cache=True)
 def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarray) -> None:
     """Residual of the discretised chemoEH model, written into ``r``; all of shape (7m + 2,),
@@ -91,8 +111,8 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
 def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
                          p: np.ndarray) -> None:
     """:func:`residual` on the head-first views of its arrays."""
-    mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
-    lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
+    eta, zeta, f_star = p[P_ETA], p[P_ZETA], p[P_FSTAR]
+    feedback, h = p[P_FEEDBACK] != 0.0, p[P_H]
     sp4, sp_t, sp_n, sp_w, eps = p[P_SP4], p[P_SPT], p[P_SPN], p[P_SPW], p[P_EPS]
     m = (y.shape[0] - HEAD) // NV
     h2 = h * h
@@ -101,17 +121,8 @@ def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
     for i in range(1, m):
         k = HEAD + NV * i
         tip = i == m - 1
-        g, npl, nmi, n_c, t_c = y[k + G], y[k + NP], y[k + NM], y[k + FN], y[k + FT]
-        g_prev = _gamma(y, i - 1)
-        if tip:
-            g_next = g_prev + 2.0 * h * curv  # mirror node: γ_s(1) = C
-        else:
-            g_next = y[k + NV + G]
-        gss = (g_next - 2.0 * g + g_prev) / h2
-        drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + n_c
-        drag = mu_a * zeta * (npl + nmi) + lam
-        if drag == 0.0:   # the singular limit, see rd.DRAG_FLOOR
-            drag = DRAG_FLOOR
+        npl, nmi, n_c, t_c = y[k + NP], y[k + NM], y[k + FN], y[k + FT]
+        g_prev, g_next, gss, drive, drag = _moment_balance(y, i, m, p)
         r[k + G] = drag * yp[k + G] - drive
         dp, dm = motor_rates(npl, nmi, drive / drag, eta, f_star, zeta, feedback)
         r[k + NP] = yp[k + NP] - dp
@@ -170,22 +181,14 @@ def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
 
 @numba.njit(cache=True)
 def _relaxation_head_first(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    mu, mu_a, eta, zeta, f_star = p[P_MU], p[P_MU_A], p[P_ETA], p[P_ZETA], p[P_FSTAR]
-    lam, curv, feedback, h = p[P_LAM], p[P_C], p[P_FEEDBACK] != 0.0, p[P_H]
+    eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
     m = (y.shape[0] - HEAD) // NV
     out[:] = 0.0
     for i in range(m):
         k = HEAD + NV * i
         rate = 0.0
         if i > 0:
-            g, npl, nmi, n_c = y[k + G], y[k + NP], y[k + NM], y[k + FN]
-            g_prev = _gamma(y, i - 1)
-            g_next = g_prev + 2.0 * h * curv if i == m - 1 else y[k + NV + G]
-            gss = (g_next - 2.0 * g + g_prev) / (h * h)
-            drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + n_c
-            drag = mu_a * zeta * (npl + nmi) + lam
-            if drag == 0.0:
-                drag = DRAG_FLOOR
+            drive, drag = _moment_balance(y, i, m, p)[3:]
             rate = drive / drag
         out[k + NP], out[k + NM] = motor_relaxation(rate, eta, f_star, zeta, feedback)
 
