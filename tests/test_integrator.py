@@ -99,3 +99,40 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
     for n in (f["n_plus"], f["n_minus"]):
         assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
     assert f["n_plus"][-1] < 1e-6 < f["n_minus"][-1]
+
+
+def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch):
+    """A saved decoupled state right after C jumped from +1.5 to −1.5 (spans at their maxima):
+    the minus team is detached over the distal half and the plus team nearly so (n± ~ 1e-4,
+    shear rates ~1e3/τ), and the flagellum snaps to the new static curvature.  IDA, handed
+    the window, stalls on one node's collapse (its step budget runs out at h ~ 1e-20); BDF,
+    restarted where IDA stopped, passes the rest of the step."""
+    from flagella_gym.numerics import bdf
+    from flagella_gym.numerics.solver import SolverFailure
+    from flagella_gym.parameters import SwimmerParams
+    from flagella_gym.simulation import Snapshot
+    data = np.load(Path(__file__).parent / "data" / "decoupled_snap_through.npz")
+    params = SwimmerParams(**{k[len("param_"):]: data[k].item() for k in data.files
+                              if k.startswith("param_")})
+    t0 = float(data["t"])
+
+    def restored():
+        return Simulation.restore(Snapshot("decoupled", params, SolverOptions(points=51), t0,
+                                           data["y"], data["yp"], data["pose"]))
+
+    sim = restored()
+    assert sim.fields()["gamma"][-1] > 0.4     # the tip still bent the old way
+    sim.advance(t0 + 0.05)
+    stats = sim.statistics()
+    assert stats["ida_fallbacks"] >= 1 and stats["ida_resumes"] >= 1
+    f = sim.fields()
+    for n in (f["n_plus"], f["n_minus"]):
+        assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
+    # the snap: with its motors let go, the tip relaxes to the static curvature, γ(L) = C L
+    assert f["gamma"][-1] == pytest.approx(params.curvature, abs=0.05)
+
+    def give_up(self, failure):
+        raise failure
+    monkeypatch.setattr(bdf.BDFSolver, "_resume_after_window", give_up)
+    with pytest.raises(SolverFailure):
+        restored().advance(t0 + 0.05)

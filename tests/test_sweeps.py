@@ -241,3 +241,28 @@ def test_early_stop_cuts_a_converged_run_short_and_keeps_its_mode(tmp_path):
     spec.write_text('model = "rd"\nt_end = 100.0\nearly_stop = true\n[grid]\nmu = [100.0]\n'
                     'mu_a = [2000.0]\neta = [0.34]\nzeta = [0.6]\n')
     assert all(r.early_stop for r in load_spec(str(spec)).runs())
+
+
+def test_expected_cost_is_the_quiescent_floor_exactly_below_the_beats_onset():
+    from flagella_gym.physics.stability import critical_activity
+    from flagella_gym.sweeps.cost import expected_cost
+    crit = critical_activity(100.0, 0.14, 0.4)   # independent: the linear-stability onset
+    below, above = (Run("rd", {"mu": 100.0, "mu_a": f * crit, "eta": 0.14, "zeta": 0.4},
+                        100.0, 101, 1e-6, 0.01, "mode") for f in (0.99, 1.5))
+    assert expected_cost(above) > 10 * expected_cost(below)
+    half = Run("rd", above.params, 50.0, 101, 1e-6, 0.01, "mode")
+    assert expected_cost(half) == pytest.approx(expected_cost(above) / 2)
+    bad = Run("rd", {**above.params, "eta": 1.5}, 100.0, 101, 1e-6, 0.01, "mode")
+    assert expected_cost(bad) == math.inf   # unknown: scheduled first, its record says why
+
+
+def test_a_sweep_starts_its_runs_costliest_first(tmp_path):
+    from flagella_gym.sweeps.cost import expected_cost
+    from flagella_gym.sweeps.dask_driver import run_runs
+    runs = [Run("rd", {"mu": mu, "mu_a": mu_a, "eta": 0.34, "zeta": 0.6}, 2.0, 21, 1e-6, 0.05,
+                "mode") for mu, mu_a in ((10.0, 100.0), (100.0, 2000.0), (10.0, 2000.0))]
+    run_runs(runs, str(tmp_path / "s"), workers=1, progress=False, log=lambda *_: None)
+    records = _records(str(tmp_path / "s"))
+    started = sorted(runs, key=lambda r: records[r.run_id]["started"])
+    assert started == sorted(runs, key=expected_cost, reverse=True)
+    assert len({expected_cost(r) for r in runs}) == 3   # the order is decided by the costs

@@ -16,6 +16,8 @@ and resumes after it.  So the compiled path is as robust as IDA;
 :data:`STIFF_KH` by default; see :func:`.bdf_kernel._step`) most such runaways are passed by
 the BDF itself (none at the bull-sperm set in 20 τ, RD and chemoEH, against 6 each without);
 the hand-over remains for what it cannot pass (states at the detachment exponent's cap).
+Where IDA in turn stops inside its window after making progress, BDF takes over again from the
+last step IDA took (:meth:`BDFSolver._resume_after_window`; ``ida_resumes`` counts these).
 
 The integrator's state and configuration are the kernel's named structures (``state``, a
 :class:`~.bdf_kernel.BDFState`; ``config``, a :class:`~.bdf_kernel.BDFConfig`), so many solvers
@@ -32,6 +34,7 @@ import numpy as np
 
 from ..physics.residuals import model_number
 from . import bdf_kernel as kernel
+from .consistency import InconsistentState, consistent_state
 from .ida import DAESolver
 from .solver import OutputState, ResidualFn, SolverFailure, SolverStats
 from .sparsity import jacobian_plan
@@ -107,7 +110,7 @@ class BDFSolver(OutputState):
                                        self.uband, self.plan, int(max_steps),
                                        float(STIFF_KH if stiff_kh is None else stiff_kh))
         self.state = kernel.new_state(n, self.lband, self.uband)
-        self.stats = SolverStats(extra={"ida_fallbacks": 0})
+        self.stats = SolverStats(extra={"ida_fallbacks": 0, "ida_resumes": 0})
         self._fallback: DAESolver | None = None
         self._ida_until: float | None = None     # end of the current IDA window
         self._window_start: tuple[float, np.ndarray, np.ndarray] | None = None
@@ -191,12 +194,15 @@ class BDFSolver(OutputState):
         status, self.pending_status = self.pending_status, 0
         while True:
             if self._ida_until is not None:
-                if t <= self._ida_until:
-                    self._y_next[:], self._yp_next[:] = self._fallback.advance(t)
-                    np.maximum(self._y_next, 0.0, out=self._y_next, where=self.nonnegative)
-                    return kernel.OK
-                y, yp = self._fallback.advance(self._ida_until)
-                self._reset_history(self._ida_until, y, yp)
+                try:
+                    if t <= self._ida_until:
+                        self._y_next[:], self._yp_next[:] = self._fallback.advance(t)
+                        np.maximum(self._y_next, 0.0, out=self._y_next, where=self.nonnegative)
+                        return kernel.OK
+                    y, yp = self._fallback.advance(self._ida_until)
+                    self._reset_history(self._ida_until, y, yp)
+                except SolverFailure as failure:
+                    self._resume_after_window(failure)
             if not status:
                 status = self._run_kernel(t)
             if status != kernel.STEP_TOO_SMALL:
@@ -218,6 +224,30 @@ class BDFSolver(OutputState):
         kernel.interpolate(self.state.D, self.state.sc, t_int, y_int, yp_int)
         self._start_window(t_int, y_int, yp_int, t_int + self.fallback_span)
         self.stats.extra["ida_fallbacks"] += 1
+
+    def _resume_after_window(self, failure: SolverFailure) -> None:
+        """IDA stopped inside its window: go on with BDF from the last step IDA took.
+
+        Where a detachment front sweeps a flagellum whose other team is already detached
+        (both n± ~ 1e-4 over many nodes, shear rates ~1e3/τ, a static-curvature jump at the
+        spans' maxima), IDA can spend its whole step budget on one node's collapse after it
+        has passed the others, while BDF with stiff decay, restarted there, passes the rest
+        (docs/wellposedness.md).  The state IDA reached is made consistent (its y' comes
+        from IDA's interpolant) and BDF restarts from it; the window ends there.  Re-raises
+        ``failure`` if IDA made no progress in the window or no consistent state exists.
+        """
+        stopped = self._fallback.stopped_at
+        if stopped is None or not stopped[0] > self._window_start[0]:
+            raise failure
+        t_stop, y, yp = stopped
+        try:
+            y, yp = consistent_state(self.residual, self.params, t_stop,
+                                     np.where(self.nonnegative, np.maximum(y, 0.0), y), yp,
+                                     self.algebraic, self.lband, self.uband)
+        except InconsistentState:
+            raise failure from None
+        self._reset_history(t_stop, y, yp)
+        self.stats.extra["ida_resumes"] = self.stats.extra.get("ida_resumes", 0) + 1
 
     def _start_window(self, t0: float, y0: np.ndarray, yp0: np.ndarray, until: float) -> None:
         """IDA at the consistent (t0, y0, y0'), integrating until ``until``."""

@@ -96,6 +96,10 @@ class DAESolver(OutputState):
         self.t = float(t0)
         self._y[:] = y0
         self._yp[:] = yp0
+        self._last_output = (self._y.copy(), self._yp.copy())
+        #: (t, y (n,), y' (n,)) of IDA's last internal step when an advance failed (the
+        #: solution there, y' from IDA's interpolant, so not necessarily consistent), or None.
+        self.stopped_at: tuple[float, np.ndarray, np.ndarray] | None = None
         self._n = n
 
     def statistics(self) -> dict:
@@ -128,7 +132,14 @@ class DAESolver(OutputState):
         if sol.flag < 0 or not np.all(np.isfinite(self._y)):
             reason = str(sol.message) if sol.flag < 0 else "non-finite state"
             t_fail = float(sol.errors.t) if sol.errors.t is not None else self.t
+            # IDA has written the solution at its last step (t_fail) into the buffers: keep it
+            # as ``stopped_at`` and hand out the last output again.
+            self.stopped_at = None
+            if np.all(np.isfinite(self._y)) and np.all(np.isfinite(self._yp)):
+                self.stopped_at = (t_fail, self._y.copy(), self._yp.copy())
+            self._y[:], self._yp[:] = self._last_output
             raise SolverFailure(reason, t_fail)
+        self._last_output = (self._y.copy(), self._yp.copy())
         self.t = float(sol.values.t)
         self.stats.outputs += 1
         return self._y, self._yp
@@ -150,5 +161,7 @@ class DAESolver(OutputState):
         # reinit_IC wraps the arrays it is given without copying until IDAReInit runs,
         # so pass private copies.
         self._ida.reinit_IC(float(t), self._y.copy(), self._yp.copy())
+        self._last_output = (self._y.copy(), self._yp.copy())
+        self.stopped_at = None
         self.t = float(t)
         self.stats.restarts += 1

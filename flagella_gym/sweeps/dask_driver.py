@@ -1,6 +1,7 @@
 """Run a sweep on Dask distributed: an embedded local cluster, or any scheduler by address.
 
-The client submits one task per missing run (:func:`.runner.execute`) and is the only writer
+The client submits one task per missing run (:func:`.runner.execute`), the ones expected to
+take longest first (:mod:`.cost`), and is the only writer
 of records, so a run is recorded exactly once.  Workers write the (large) data files straight
 into the store, which must therefore be on a filesystem every worker sees.
 
@@ -20,6 +21,7 @@ import contextlib
 import os
 from typing import Callable, Iterator
 
+from .cost import expected_cost
 from .runner import execute
 from .spec import Run, SweepSpec
 from .store import SweepStore
@@ -71,8 +73,11 @@ def run_runs(runs: list[Run], store_path: str, scheduler: str | None = None,
         f"{len(todo)} to compute")
     if todo:
         with client_for(scheduler, workers) as client:
-            futures = {client.submit(execute, run, store.path, pure=False, key=f"run-{run.run_id}"):
-                       run for run in todo}
+            # costliest first (sweeps.cost): no long run may start last and set the wall time
+            ranked = sorted(todo, key=expected_cost, reverse=True)
+            futures = {client.submit(execute, run, store.path, pure=False,
+                                     key=f"run-{run.run_id}", priority=len(ranked) - rank):
+                       run for rank, run in enumerate(ranked)}
             finished = as_completed(futures)
             if progress:
                 from tqdm.auto import tqdm

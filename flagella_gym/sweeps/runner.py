@@ -51,6 +51,7 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     store = SweepStore(store_path)
     record = run.record_stub()
+    record["started"] = time.time()   # Unix time: a sweep's timeline (order of starts)
     start = time.perf_counter()
     try:
         ds = simulate_run(run)
