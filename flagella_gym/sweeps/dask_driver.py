@@ -1,9 +1,9 @@
 """Run a sweep on Dask distributed: an embedded local cluster, or any scheduler by address.
 
 The client submits one task per missing run (:func:`.runner.execute`), the ones expected to
-take longest first (:mod:`.cost`), and is the only writer
-of records, so a run is recorded exactly once.  Workers write the (large) data files straight
-into the store, which must therefore be on a filesystem every worker sees.
+take longest first (:mod:`.cost`), and is the only writer of records, so a run is recorded
+exactly once.  Workers write the (large) data files straight into the store, which must
+therefore be on a filesystem every worker sees.
 
 On a SLURM (or PBS, SGE, ...) cluster, start workers with dask-jobqueue and pass the scheduler
 address::
