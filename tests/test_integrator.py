@@ -101,14 +101,9 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
     assert f["n_plus"][-1] < 1e-6 < f["n_minus"][-1]
 
 
-@pytest.mark.slow
-def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch):
-    """A saved decoupled state right after C jumped from −1.5 to +1.5 at the spans' maxima,
-    distal motors detached: IDA, handed the window, stalls after passing part of it; BDF,
-    restarted where IDA stopped (twice), passes the rest of the 0.05 τ step.  Slow: each
-    stalled window costs IDA its full step budget (~55 s in all)."""
-    from flagella_gym.numerics import bdf
-    from flagella_gym.numerics.solver import SolverFailure
+def _snap_through():
+    """A saved decoupled state right after C jumped from −1.5 to +1.5 at the spans' maxima
+    (distal motors detached), and a function making a fresh simulation of it."""
     from flagella_gym.parameters import SwimmerParams
     from flagella_gym.simulation import Snapshot
     data = np.load(Path(__file__).parent / "data" / "decoupled_snap_through.npz")
@@ -119,17 +114,44 @@ def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch)
     def restored():
         return Simulation.restore(Snapshot("decoupled", params, SolverOptions(points=51), t0,
                                            data["y"], data["yp"], data["pose"]))
+    return params, t0, restored
 
-    sim = restored()
-    tip_before = sim.fields()["gamma"][-1]
-    sim.advance(t0 + 0.05)
-    stats = sim.statistics()
-    assert stats["ida_fallbacks"] >= 1 and stats["ida_resumes"] >= 1
+
+def _check_snapped(sim, params, tip_before):
     f = sim.fields()
     for n in (f["n_plus"], f["n_minus"]):
         assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
     # the snap: with its motors let go, the tip relaxes toward the static curvature, γ(L) = C L
     assert abs(f["gamma"][-1] - params.curvature) < 0.5 * abs(tip_before - params.curvature)
+
+
+def test_a_fresh_bdf_start_passes_a_snap_through_without_ida():
+    """The step-size collapse after the jump belongs to the step history: BDF restarted at its
+    last accepted step (consistent y', order 1) passes the 0.05 τ step without an IDA window."""
+    params, t0, restored = _snap_through()
+    sim = restored()
+    tip_before = sim.fields()["gamma"][-1]
+    sim.advance(t0 + 0.05)
+    stats = sim.statistics()
+    assert stats["fresh_restarts"] >= 1 and stats["ida_fallbacks"] == 0
+    _check_snapped(sim, params, tip_before)
+
+
+@pytest.mark.slow
+def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch):
+    """The same step without the fresh start: IDA, handed the window, stalls after passing
+    part of it; BDF, restarted where IDA stopped (twice), passes the rest.  Without that
+    hand-back too the step fails.  Slow: each stalled window costs IDA its full budget."""
+    from flagella_gym.numerics import bdf
+    from flagella_gym.numerics.solver import SolverFailure
+    params, t0, restored = _snap_through()
+    monkeypatch.setattr(bdf.BDFSolver, "_restart_fresh", lambda self: False)
+    sim = restored()
+    tip_before = sim.fields()["gamma"][-1]
+    sim.advance(t0 + 0.05)
+    stats = sim.statistics()
+    assert stats["ida_fallbacks"] >= 1 and stats["ida_resumes"] >= 1
+    _check_snapped(sim, params, tip_before)
 
     def give_up(self, failure):
         raise failure

@@ -16,8 +16,10 @@ and resumes after it.  So the compiled path is as robust as IDA;
 :data:`STIFF_KH` by default; see :func:`.bdf_kernel._step`) most such runaways are passed by
 the BDF itself (none at the bull-sperm set in 20 τ, RD and chemoEH, against 6 each without);
 the hand-over remains for what it cannot pass (states at the detachment exponent's cap).
-Where IDA in turn stops inside its window after making progress, BDF takes over again from the
-last step IDA took (:meth:`BDFSolver._resume_after_window`; ``ida_resumes`` counts these).
+With stiff decay a collapse is first answered by a fresh BDF start at the last accepted step
+(:meth:`BDFSolver._restart_fresh`; ``fresh_restarts``); the window opens only if BDF collapses
+again there.  Where IDA in turn stops inside its window after making progress, BDF takes over
+again from the last step IDA took (:meth:`BDFSolver._resume_after_window`; ``ida_resumes``).
 
 The integrator's state and configuration are the kernel's named structures (``state``, a
 :class:`~.bdf_kernel.BDFState`; ``config``, a :class:`~.bdf_kernel.BDFConfig`), so many solvers
@@ -110,10 +112,15 @@ class BDFSolver(OutputState):
                                        self.uband, self.plan, int(max_steps),
                                        float(STIFF_KH if stiff_kh is None else stiff_kh))
         self.state = kernel.new_state(n, self.lband, self.uband)
-        self.stats = SolverStats(extra={"ida_fallbacks": 0, "ida_resumes": 0})
+        self.stats = SolverStats(extra={"ida_fallbacks": 0, "ida_resumes": 0,
+                                        "fresh_restarts": 0})
         self._fallback: DAESolver | None = None
         self._ida_until: float | None = None     # end of the current IDA window
         self._window_start: tuple[float, np.ndarray, np.ndarray] | None = None
+        # time of the last fresh restart after a collapse (_restart_fresh).  Not part of the
+        # history: a second collapse there, before any accepted step, follows within the
+        # same advance, so no snapshot can fall between the two.
+        self._fresh_at: float | None = None
         #: Status of a kernel call made on this solver's state from outside (a batched
         #: driver); the next :meth:`advance` handles it as its own first kernel call would.
         self.pending_status = 0
@@ -207,11 +214,40 @@ class BDFSolver(OutputState):
                 status = self._run_kernel(t)
             if status != kernel.STEP_TOO_SMALL:
                 return status
-            self._open_ida_window()
+            if not self._restart_fresh():
+                self._open_ida_window()
             status = 0
 
     def _run_kernel(self, t: float) -> int:
         return kernel.advance(self.config, self.state, t, self._y_next, self._yp_next)
+
+    def _restart_fresh(self) -> bool:
+        """With stiff decay, answer a step-size collapse first with a fresh start of BDF at
+        the last accepted step (a consistent y', order 1, a new Jacobian); True if done.
+
+        A collapse right after a jump of the controls is often the step history's, not the
+        solution's: the differences still describe the state before the jump, and the
+        restarted BDF, with stiff decay and its floored first step, passes where IDA would
+        spend thousands of steps (bang-bang actions at the widest spans: 52 against 30 env
+        steps/s, docs/wellposedness.md).  Only once per time: if BDF collapses again before
+        accepting a step, the IDA window opens there.  The decision depends on the accepted
+        steps alone, so chunked and one-piece runs stay identical.
+        """
+        t_int = float(self.state.sc[kernel.S_T])
+        if self.config.stiff_kh <= 0.0 or self._fresh_at == t_int:
+            return False
+        self._fresh_at = t_int
+        y, yp = np.empty_like(self._y), np.empty_like(self._y)
+        kernel.interpolate(self.state.D, self.state.sc, t_int, y, yp)
+        try:
+            y, yp = consistent_state(self.residual, self.params, t_int,
+                                     np.where(self.nonnegative, np.maximum(y, 0.0), y), yp,
+                                     self.algebraic, self.lband, self.uband)
+        except InconsistentState:
+            return False
+        self._reset_history(t_int, y, yp)
+        self.stats.extra["fresh_restarts"] = self.stats.extra.get("fresh_restarts", 0) + 1
+        return True
 
     def _open_ida_window(self) -> None:
         """Hand the next ``fallback_span`` τ, from the last accepted BDF step, to IDA.
@@ -316,6 +352,7 @@ class BDFSolver(OutputState):
         if params is not None:
             self.params[:] = params
         y = self._reset_history(t, y, yp)
+        self._fresh_at = None       # as in a restored solver
         self._y[:] = y
         self._yp[:] = yp
         self.t = float(t)
