@@ -222,3 +222,33 @@ def test_vector_recorder_logs_chosen_swimmers_and_changes_nothing(tmp_path, mode
         # the return of the episode in progress (float64 scalars)
         assert scalars[f"swimmers/{i:04d}/scalars/return"][1][-1] == pytest.approx(
             returns[i], abs=1e-12)
+
+
+_FRESH_COMPILE = """
+import hashlib, sys
+import gymnasium as gym, numpy as np
+import flagella_gym
+vec = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=1024, model="phase")
+obs, _ = vec.reset(seed=3)
+obs, *_ = vec.step(np.full(vec.action_space.shape, 0.5, np.float32))
+sys.stdout.write(hashlib.sha256(np.ascontiguousarray(obs).tobytes()).hexdigest())
+"""
+
+
+def test_the_parallel_phase_kernels_compile_first_on_a_fresh_cache(tmp_path):
+    """A new user's first call is often make_vec with many swimmers: the parallel kernels then
+    compile before the serial ones (numba's parfor analysis once failed there on inlined
+    weight tuples).  In a fresh process with an empty numba cache it must work, and give the
+    numbers of this (cached) process bit for bit."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    done = subprocess.run([sys.executable, "-c", _FRESH_COMPILE], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    vec = gym.make_vec("flagella_gym/Chemotaxis-v0", num_envs=1024, model="phase")
+    vec.reset(seed=3)
+    obs, *_ = vec.step(np.full(vec.action_space.shape, 0.5, np.float32))
+    assert done.stdout == hashlib.sha256(np.ascontiguousarray(obs).tobytes()).hexdigest()

@@ -310,14 +310,20 @@ class PhaseSwimmers:
         nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
         constants = (self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
         if everyone or group.all():
-            self._kernel(self.pose, self.phase, self.effective, self.effective_phase, u, dt,
-                         nsub, *constants)
+            args = (self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
+                    *constants)
+            if self.parallel:
+                _serial_first(_step_parallel, _step, args)
+            self._kernel(*args)
             self.t += dt
             return
         idx = np.flatnonzero(group)
         pose, phase = self.pose[idx], self.phase[idx]
         effective, effective_phase = self.effective[idx], self.effective_phase[idx]
-        self._kernel(pose, phase, effective, effective_phase, u[idx], dt, nsub, *constants)
+        args = (pose, phase, effective, effective_phase, u[idx], dt, nsub, *constants)
+        if self.parallel:
+            _serial_first(_step_parallel, _step, args)
+        self._kernel(*args)
         self.pose[idx], self.phase[idx] = pose, phase
         self.effective[idx], self.effective_phase[idx] = effective, effective_phase
         self.t[idx] += dt
@@ -334,8 +340,10 @@ class PhaseSwimmers:
                             else (self.phase[rows], self.effective[rows]))
         table, nodes = _sensor_table(_derived(self.tables, self._gain), idx)
         out = np.empty((phase.shape[0], idx.size, 3))
-        (_fields_parallel if self.parallel else _fields)(
-            phase, effective, nodes, table, self._aux, self._shape, out)
+        args = (phase, effective, nodes, table, self._aux, self._shape, out)
+        if self.parallel:
+            _serial_first(_fields_parallel, _fields, args)
+        (_fields_parallel if self.parallel else _fields)(*args)
         return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
 
     def velocity(self, controls: np.ndarray) -> np.ndarray:
@@ -601,3 +609,17 @@ def _fields_impl(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
 
 _fields = numba.njit(cache=True)(_fields_impl)
 _fields_parallel = numba.njit(cache=True, parallel=True)(_fields_impl)
+
+
+def _serial_first(parallel, serial, args: tuple) -> None:
+    """Have ``serial`` compiled (or loaded) for the types of ``args`` before ``parallel``, its
+    parallel twin, first runs in this process.
+
+    numba's parfor array analysis fails ("Dimension mismatch") on the inlined weight tuples
+    of :func:`_corners` and :func:`_cell` when a parallel kernel is the first to compile them:
+    a fresh cache and ``gym.make_vec(..., num_envs=1024, model="phase")`` as a process's first
+    call.  Compiled after the serial twin, it compiles.  Un-inlining the helpers instead made
+    the phase rung 5× slower.  With a warm cache both only load.
+    """
+    if not parallel.signatures:
+        serial.compile(tuple(numba.typeof(a) for a in args))

@@ -180,8 +180,10 @@ class VectorRecorder(gym.vector.VectorWrapper):
             self._send(f"{root}/lab/source", col, sel,
                        rr.Points2D.columns(positions=col["source"][sel]))
             sel = lab["swimmer"] == i
+            # one (k, m, 2) array, not a list of k strips: rerun's numpy path converts it at
+            # once (the list path converts strip by strip, most of a flush's time)
             self._send(f"{root}/lab/swimmer", lab, sel, rr.LineStrips2D.columns(
-                strips=list(lab["strips"][sel]) if sel.any() else []).partition(
+                strips=lab["strips"][sel] if sel.any() else []).partition(
                     [1] * int(sel.sum())))
 
     def _send(self, entity: str, col: dict, rows: np.ndarray, columns) -> None:
