@@ -239,14 +239,22 @@ class BDFSolver(OutputState):
         self._fresh_at = t_int
         y, yp = np.empty_like(self._y), np.empty_like(self._y)
         kernel.interpolate(self.state.D, self.state.sc, t_int, y, yp)
+        if not self._restart_consistent(t_int, y, yp):
+            return False
+        self.stats.extra["fresh_restarts"] = self.stats.extra.get("fresh_restarts", 0) + 1
+        return True
+
+    def _restart_consistent(self, t: float, y: np.ndarray, yp: np.ndarray) -> bool:
+        """A fresh step history at (t, y) (bound fractions clipped at 0) with y' and the
+        algebraic unknowns made consistent; False, changing nothing, if there is no such
+        state."""
         try:
-            y, yp = consistent_state(self.residual, self.params, t_int,
+            y, yp = consistent_state(self.residual, self.params, t,
                                      np.where(self.nonnegative, np.maximum(y, 0.0), y), yp,
                                      self.algebraic, self.lband, self.uband)
         except InconsistentState:
             return False
-        self._reset_history(t_int, y, yp)
-        self.stats.extra["fresh_restarts"] = self.stats.extra.get("fresh_restarts", 0) + 1
+        self._reset_history(t, y, yp)
         return True
 
     def _open_ida_window(self) -> None:
@@ -275,14 +283,8 @@ class BDFSolver(OutputState):
         stopped = self._fallback.stopped_at
         if stopped is None or not stopped[0] > self._window_start[0]:
             raise failure
-        t_stop, y, yp = stopped
-        try:
-            y, yp = consistent_state(self.residual, self.params, t_stop,
-                                     np.where(self.nonnegative, np.maximum(y, 0.0), y), yp,
-                                     self.algebraic, self.lband, self.uband)
-        except InconsistentState:
-            raise failure from None
-        self._reset_history(t_stop, y, yp)
+        if not self._restart_consistent(*stopped):
+            raise failure
         self.stats.extra["ida_resumes"] = self.stats.extra.get("ida_resumes", 0) + 1
 
     def _start_window(self, t0: float, y0: np.ndarray, yp0: np.ndarray, until: float) -> None:
