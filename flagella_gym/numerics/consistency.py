@@ -59,13 +59,14 @@ def _newton(model, p, t, y, yp, algebraic, lband, uband, tol, max_iter):
     for _ in range(max_iter):
         if _max_abs(r) < tol * scale:
             return True, _max_abs(r)
-        # Increment per column: relative to z, and large enough that rounding in huge residual
-        # rows (a detachment rate e^{100} far from equilibrium) cannot hide it.
+        # Increment per column: relative to z, and large enough that rounding in the column's
+        # own row cannot hide it when that row is huge (a bound fraction's rate n' against a
+        # detachment rate e^{100} far from equilibrium).  Only its own row: scaled by the
+        # largest row of its band, a shear-rate column got increments of ~1e120 next to a
+        # team at the exponent cap (|F| ~ 1e129), and Newton never found the consistent state
+        # that exists there (chemoEH at the spans' maxima, docs/wellposedness.md).
         for j in range(n):
-            big = 0.0
-            for i in range(max(0, j - uband), min(n, j + lband + 1)):
-                big = max(big, abs(r[i]))
-            dz[j] = max(1e-7 * max(1.0, abs(z[j])), 1e-8 * big)
+            dz[j] = max(1e-7 * max(1.0, abs(z[j])), 1e-8 * abs(r[j]))
         for g in range(width):
             for j in range(g, n, width):
                 z[j] += dz[j]
