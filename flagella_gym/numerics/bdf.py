@@ -237,12 +237,17 @@ class BDFSolver(OutputState):
         if self.config.stiff_kh <= 0.0 or self._fresh_at == t_int:
             return False
         self._fresh_at = t_int
-        y, yp = np.empty_like(self._y), np.empty_like(self._y)
-        kernel.interpolate(self.state.D, self.state.sc, t_int, y, yp)
-        if not self._restart_consistent(t_int, y, yp):
+        if not self._restart_consistent(*self._last_accepted()):
             return False
         self.stats.extra["fresh_restarts"] = self.stats.extra.get("fresh_restarts", 0) + 1
         return True
+
+    def _last_accepted(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(t, y (n,), y' (n,)) at the last accepted step, from the step polynomial."""
+        t_int = float(self.state.sc[kernel.S_T])
+        y, yp = np.empty_like(self._y), np.empty_like(self._y)
+        kernel.interpolate(self.state.D, self.state.sc, t_int, y, yp)
+        return t_int, y, yp
 
     def _restart_consistent(self, t: float, y: np.ndarray, yp: np.ndarray) -> bool:
         """A fresh step history at (t, y) (bound fractions clipped at 0) with y' and the
@@ -263,9 +268,7 @@ class BDFSolver(OutputState):
         The window is fixed by that step alone, not by the output times, so chunked and
         one-piece runs stay identical; IDA's own outputs are interpolated too.
         """
-        t_int = float(self.state.sc[kernel.S_T])
-        y_int, yp_int = np.empty_like(self._y), np.empty_like(self._y)
-        kernel.interpolate(self.state.D, self.state.sc, t_int, y_int, yp_int)
+        t_int, y_int, yp_int = self._last_accepted()
         self._start_window(t_int, y_int, yp_int, t_int + self.fallback_span)
         self.stats.extra["ida_fallbacks"] += 1
 
