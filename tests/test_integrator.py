@@ -101,12 +101,12 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
     assert f["n_plus"][-1] < 1e-6 < f["n_minus"][-1]
 
 
-def _snap_through():
-    """A saved decoupled state right after C jumped from −1.5 to +1.5 at the spans' maxima
-    (distal motors detached), and a function making a fresh simulation of it."""
+def _saved_decoupled_state(name: str):
+    """(params, t0, restored) of a saved decoupled state ``tests/data/NAME.npz`` (51 nodes):
+    restored() makes a fresh simulation of it."""
     from flagella_gym.parameters import SwimmerParams
     from flagella_gym.simulation import Snapshot
-    data = np.load(Path(__file__).parent / "data" / "decoupled_snap_through.npz")
+    data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
     params = SwimmerParams(**{k[len("param_"):]: data[k].item() for k in data.files
                               if k.startswith("param_")})
     t0 = float(data["t"])
@@ -115,6 +115,12 @@ def _snap_through():
         return Simulation.restore(Snapshot("decoupled", params, SolverOptions(points=51), t0,
                                            data["y"], data["yp"], data["pose"]))
     return params, t0, restored
+
+
+def _snap_through():
+    """A saved decoupled state right after C jumped from −1.5 to +1.5 at the spans' maxima
+    (distal motors detached)."""
+    return _saved_decoupled_state("decoupled_snap_through")
 
 
 def _check_snapped(sim, params, tip_before):
@@ -141,9 +147,13 @@ def test_a_fresh_bdf_start_passes_a_snap_through_without_ida():
 def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch):
     """The same step without the fresh start: IDA, handed the window, stalls after passing
     part of it; BDF, restarted where IDA stopped (twice), passes the rest.  Without that
-    hand-back too the step fails.  Slow: each stalled window costs IDA its full budget."""
+    hand-back too the step fails.  Run without the drag floor (the paper's λ = 0 taken
+    literally), with which IDA passes this window.  Slow: each stalled window costs IDA its
+    full budget."""
     from flagella_gym.numerics import bdf
     from flagella_gym.numerics.solver import SolverFailure
+    from flagella_gym.physics import rd
+    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
     params, t0, restored = _snap_through()
     monkeypatch.setattr(bdf.BDFSolver, "_restart_fresh", lambda self: False)
     sim = restored()
@@ -189,3 +199,66 @@ def test_a_consistent_restart_exists_next_to_a_team_at_the_exponent_cap():
     f = sim.fields()
     for n in (f["n_plus"], f["n_minus"]):
         assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
+
+
+def test_the_drag_floor_is_the_models_drag_above_it_and_smooth_below():
+    """rd.floored_drag: the sliding drag itself from twice the floor up, C¹ at 2·floor and at
+    0, never below the floor; the floor is DRAG_FLOOR_FRACTION of the rest drag μa ζ·2n₀ with
+    n₀ = η/(η + (1 − η) e^{f*}) (docs/MODEL: motor kinetics); no floor leaves every drag as it
+    is, but for a drag of exactly 0 (rd.DRAG_FLOOR)."""
+    from flagella_gym.physics import rd
+    f = 0.5
+    knee, bend = 2 * f, 1 / (4 * f)
+
+    def g(d):
+        return rd.floored_drag(d, knee, bend)
+    for d in (1.0, 1.0 + 1e-12, 7.0, 1e6):
+        assert g(d) == d
+    assert g(0.0) == f and g(-3.0) == f
+    eps = 1e-7
+    assert abs(g(2 * f + eps) - g(2 * f - eps)) < 3 * eps                 # continuous
+    assert abs((g(2 * f - eps) - g(2 * f - 2 * eps)) / eps - 1.0) < 1e-6    # slope 1 at 2f
+    assert abs(g(eps) - f) < 1e-12                                        # slope 0 at 0
+    values = [g(d) for d in np.linspace(0.0, 2 * f, 101)]
+    assert np.all(np.diff(values) >= 0.0) and min(values) == f
+    for d in (-3.0, 1e-9, 5.0):
+        assert rd.floored_drag(d, 0.0, 0.0) == d
+    assert rd.floored_drag(0.0, 0.0, 0.0) == rd.DRAG_FLOOR
+    params = preset("bull-sperm")
+    n0 = params.eta / (params.eta + (1 - params.eta) * np.exp(params.f_star))
+    floor = rd.DRAG_FLOOR_FRACTION * params.mu_a * params.zeta * 2 * n0
+    assert rd.sliding_drag_floor(params) == pytest.approx(floor, rel=1e-14)
+    assert rd.drag_floor_coefficients(params) == pytest.approx((2 * floor, 0.25 / floor))
+
+
+def test_the_drag_floor_does_not_touch_a_beat_that_stays_away_from_it(monkeypatch):
+    """The bull-sperm beat (runaway detachments included) never brings a node's drag near the
+    floor: 20 τ with and without it are identical bit for bit."""
+    from flagella_gym.physics import rd
+    params = preset("bull-sperm")
+    with_floor = simulate("rd", params, 20.0)
+    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
+    without = simulate("rd", params, 20.0)
+    for name in ("gamma", "n_plus", "n_minus"):
+        np.testing.assert_array_equal(with_floor[name].values, without[name].values)
+
+
+def test_the_drag_floor_keeps_a_switch_out_of_the_singular_limit(monkeypatch):
+    """A saved decoupled state (spans at their maxima, μa = 667) right after C flipped from
+    −1.5 to +1.5: at the tip the minus team has let go and the loaded plus team is letting go,
+    so n̄ → 0 and, with no internal friction, the shear rate ∝ 1/n̄ runs away with the
+    detachment it drives.  With the drag floor the 0.05 τ step passes in BDF alone and the
+    tip relaxes toward the new static curvature; without it (the paper's λ = 0 taken
+    literally) the step fails, in BDF and in IDA."""
+    from flagella_gym.numerics.solver import SolverFailure
+    from flagella_gym.physics import rd
+    params, t0, restored = _saved_decoupled_state("decoupled_singular_limit")
+    sim = restored()
+    tip_before = sim.fields()["gamma"][-1]
+    sim.advance(t0 + 0.05)
+    assert sim.statistics()["ida_fallbacks"] == 0
+    _check_snapped(sim, params, tip_before)
+
+    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
+    with pytest.raises(SolverFailure):
+        restored().advance(t0 + 0.05)

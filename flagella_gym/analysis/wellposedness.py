@@ -44,8 +44,8 @@ BEAT_AMPLITUDE = 0.05
 #: and the documented maxima (flagella_gym.envs.spans)
 STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5))
 STRESS_INTERVALS = (0.05, 0.5, 5.0)
-#: simulated τ per switching test (chemoEH costs more per τ)
-STRESS_TAU = {"decoupled": 50.0, "chemoeh": 5.0}
+#: simulated τ per switching test: 1000 steps at 0.05 τ, enough to show a failure rate of 0.1 %
+STRESS_TAU = {"decoupled": 50.0, "chemoeh": 50.0}
 
 
 def _base():

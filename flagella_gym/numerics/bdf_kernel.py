@@ -293,6 +293,9 @@ def _newton(model, p, t_new, y_pred, y_init, c, psi, lu, piv, lband, uband, scal
 #: a candidate for a detached start (see :func:`_detached_guess`).
 RUNAWAY_KH = 0.01
 
+#: At the time-resolution floor (h = 2 ulp(t)), the stiff-decay threshold on K·h (see _step).
+FLOOR_KH = 1.0
+
 
 @numba.njit(cache=True)
 def _detached_guess(model, p, rates_last, y_pred, h, nonneg, errmask, stiff_kh, rates,
@@ -483,9 +486,12 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             # costs about a residual's): the others take the steps they took without.
             rates = work[12]
             model_relaxation(model, y, p, rates)
+            # At the time-resolution floor the step cannot be shortened to resolve a decay
+            # faster than 1/h: any unknown that relaxes by more than e within it is stiff.
+            kh = stiff_kh if h > min_step else min(stiff_kh, FLOOR_KH)
             n_stiff = 0
             for i in range(n):
-                stepmask[i] = errmask[i] and not (rates[i] * h > stiff_kh)
+                stepmask[i] = errmask[i] and not (rates[i] * h > kh)
                 n_stiff += stepmask[i]
             if n_stiff < n_err:
                 chk, n_chk = stepmask, n_stiff
@@ -512,6 +518,8 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             elif n_fail >= 3 and order > 1:
                 order = 1
                 sc[S_ORDER] = 1
+            if stiff_kh > 0.0 and h > min_step and h * factor < min_step:
+                factor = min_step / h   # a last try at the floor (see FLOOR_KH)
             _change_d(D, order, factor, small)
             h *= factor
             sc[S_NEQ] = 0

@@ -44,7 +44,7 @@ import numpy as np
 from ..parameters import SwimmerParams
 from .hydro import head_drag
 from .motors import equilibrium_bound_fraction, motor_rates, motor_relaxation
-from .rd import DRAG_FLOOR
+from .rd import drag_floor_coefficients, floored_drag
 
 __all__ = ["NV", "HEAD", "X0", "Y0", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
            "pack_params", "residual", "relaxation_rates", "algebraic_mask", "motor_mask",
@@ -62,16 +62,16 @@ UPPER_BANDWIDTH = 9
 X0, Y0, THETA0 = -1, -2, -(HEAD + G) - 1
 
 (P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H, P_SP4, P_SPT, P_SPN,
- P_SPW, P_EPS) = range(14)
+ P_SPW, P_EPS, P_DRAG_KNEE, P_DRAG_BEND) = range(16)
 
 
 def pack_params(params: SwimmerParams, points: int) -> np.ndarray:
-    """Parameter vector for :func:`residual`; shape (14,)."""
+    """Parameter vector for :func:`residual`; shape (16,)."""
     drag = head_drag(params)
     return np.array([params.mu, params.mu_a, params.eta, params.zeta, params.f_star,
                      params.lam, params.curvature, float(params.feedback), 1.0 / (points - 1),
                      params.sp**4, drag.tangential, drag.normal, drag.rotational,
-                     params.head_major])
+                     params.head_major, *drag_floor_coefficients(params)])
 
 
 @numba.njit(cache=True)
@@ -85,8 +85,7 @@ def _moment_balance(y: np.ndarray, i: int, m: int, p: np.ndarray
                     ) -> tuple[float, float, float, float, float]:
     """At flagellum node i ≥ 1 (head-first storage): (γ_{i−1}, γ_{i+1}, γ_ss, drive, drag) of
     the moment balance drag·γ_t = drive -- the mirror node γ_{m} = γ_{m−2} + 2hC at the tip
-    (γ_s(1) = C), a drag of exactly 0 replaced by DRAG_FLOOR (the singular limit, see
-    rd.DRAG_FLOOR)."""
+    (γ_s(1) = C), the drag held above its floor (rd.floored_drag: the singular limit n̄ → 0)."""
     mu, mu_a, zeta, lam, curv, h = p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_C], p[P_H]
     k = HEAD + NV * i
     g, npl, nmi = y[k + G], y[k + NP], y[k + NM]
@@ -94,9 +93,7 @@ def _moment_balance(y: np.ndarray, i: int, m: int, p: np.ndarray
     g_next = g_prev + 2.0 * h * curv if i == m - 1 else y[k + NV + G]
     gss = (g_next - 2.0 * g + g_prev) / (h * h)
     drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl) + y[k + FN]
-    drag = mu_a * zeta * (npl + nmi) + lam
-    if drag == 0.0:
-        drag = DRAG_FLOOR
+    drag = floored_drag(mu_a * zeta * (npl + nmi) + lam, p[P_DRAG_KNEE], p[P_DRAG_BEND])
     return g_prev, g_next, gss, drive, drag
 
 

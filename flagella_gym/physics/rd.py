@@ -41,14 +41,38 @@ LOWER_BANDWIDTH = 5
 UPPER_BANDWIDTH = 3
 
 # Indices into the parameter vector read by the compiled residual.
-P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H = range(9)
+(P_MU, P_MU_A, P_ETA, P_ZETA, P_FSTAR, P_LAM, P_C, P_FEEDBACK, P_H, P_DRAG_KNEE,
+ P_DRAG_BEND) = range(11)
 
 
 def pack_params(params: MotorParams, points: int) -> np.ndarray:
-    """Parameter vector for :func:`residual`; shape (9,)."""
+    """Parameter vector for :func:`residual`; shape (11,)."""
     return np.array([params.mu, params.mu_a, params.eta, params.zeta, params.f_star,
                      params.lam, params.curvature, float(params.feedback),
-                     1.0 / (points - 1)])
+                     1.0 / (points - 1), *drag_floor_coefficients(params)])
+
+
+#: The smallest sliding drag, as a fraction of the drag at rest μa ζ·2n₀ (both teams at their
+#: equilibrium n₀).  The moment balance drag·γ_t = drive is singular where both teams detach
+#: at a node and there is no internal friction (λ = 0, the paper's model): the shear rate
+#: ∝ 1/n̄ and the detachment it drives (e^{f*(1 + ζγ_t)}) run away together, and no
+#: integrator passes it.  Below this floor the drag is held at it, a minimal internal
+#: friction that only acts there; states whose drag stays above twice it are computed exactly
+#: as without it (docs/model.md §3.2; the paper grid's beats stay above 15 % of the rest drag).
+DRAG_FLOOR_FRACTION = 1e-2
+
+
+def sliding_drag_floor(params: MotorParams) -> float:
+    """The drag floor DRAG_FLOOR_FRACTION·μa ζ·2n₀ (dimensionless, as μa ζ n̄)."""
+    n0 = equilibrium_bound_fraction(params.eta, params.f_star)
+    return DRAG_FLOOR_FRACTION * params.mu_a * params.zeta * 2.0 * n0
+
+
+def drag_floor_coefficients(params: MotorParams) -> tuple[float, float]:
+    """(knee 2f, bend 1/(4f)) of :func:`floored_drag` for the floor f of ``params`` ((0, 0)
+    for f = 0: every drag as it is)."""
+    floor = sliding_drag_floor(params)
+    return (2.0 * floor, 0.25 / floor) if floor > 0.0 else (0.0, 0.0)
 
 
 @numba.njit(cache=True)
@@ -60,37 +84,60 @@ def shear_stencil(g_prev: float, g: float, g_next: float, is_tip: bool, h: float
     return (g_next - 2.0 * g + g_prev) / (h * h)
 
 
-#: Stand-in for a sliding drag μa ζ n̄ + λ of exactly 0.  The balance drag·γ_t = drive is
-#: singular where every motor at a node has detached and there is no internal friction
-#: (λ = 0); a state on that limit (both bound fractions clipped to 0) then gives a finite, huge
-#: shear rate -- the integrator fails its step and the env ends the episode -- instead of a
-#: ZeroDivisionError inside the solver.  Any other drag (negative ones at Newton iterates
-#: included) is used as it is.
+#: Stand-in for a sliding drag μa ζ n̄ + λ of exactly 0 where there is no drag floor (a floor
+#: of 0: no motors, μa ζ = 0): a finite, huge shear rate -- the integrator fails its step --
+#: instead of a ZeroDivisionError inside the solver.
 DRAG_FLOOR = 1e-300
 
 
 @numba.njit(cache=True, inline="always")
-def node_drive_drag(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float, float]:
-    """Moment balance at node i ≥ 1: (drive, drag) with drag·γ_t = drive."""
-    mu, mu_a, zeta, lam, curv, h = p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_C], p[P_H]
+def balance_coefficients(p: np.ndarray) -> tuple[float, float, float, float, float, float,
+                                                  float, float]:
+    """(μ, μa, ζ, λ, C, h, knee, bend) of the moment balance, read from ``p`` once per
+    residual rather than at every node (the residual writes into an array numba cannot prove
+    distinct from p, so loads inside the node loop are repeated)."""
+    return (p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_C], p[P_H], p[P_DRAG_KNEE],
+            p[P_DRAG_BEND])
+
+
+@numba.njit(cache=True, inline="always")
+def floored_drag(drag: float, knee: float, bend: float) -> float:
+    """The sliding drag held above the floor f (see DRAG_FLOOR_FRACTION), with knee = 2f and
+    bend = 1/(4f) (:func:`drag_floor_coefficients`): unchanged above 2f, f + drag²/(4f) =
+    drag + (2f − drag)²/(4f) below (continuous with its first derivative, so Newton sees no
+    kink), f for drag ≤ 0 (a Newton iterate with negative bound fractions).  knee = bend = 0
+    leaves every drag as it is, but for a drag of exactly 0: DRAG_FLOOR."""
+    if drag <= knee:
+        if drag > 0.0:
+            gap = knee - drag
+            drag += gap * gap * bend
+        elif knee > 0.0:
+            drag = 0.5 * knee
+        elif drag == 0.0:
+            drag = DRAG_FLOOR
+    return drag
+
+
+@numba.njit(cache=True, inline="always")
+def node_drive_drag(y: np.ndarray, i: int, m: int, c: tuple) -> tuple[float, float]:
+    """Moment balance at node i ≥ 1: (drive, drag) with drag·γ_t = drive; ``c`` the
+    :func:`balance_coefficients`."""
+    mu, mu_a, zeta, lam, curv, h, knee, bend = c
     k = NV * i
     g, npl, nmi = y[k], y[k + 1], y[k + 2]
     g_next = y[k + NV] if i < m - 1 else 0.0
     gss = shear_stencil(y[k - NV], g, g_next, i == m - 1, h, curv)
     drive = gss - mu * (g - curv * i * h) + mu_a * (nmi - npl)
-    drag = mu_a * zeta * (npl + nmi) + lam
-    if drag == 0.0:
-        drag = DRAG_FLOOR
-    return drive, drag
+    return drive, floored_drag(mu_a * zeta * (npl + nmi) + lam, knee, bend)
 
 
 @numba.njit(cache=True, inline="always")
-def _node_balance(y: np.ndarray, i: int, m: int, p: np.ndarray) -> tuple[float, float, float]:
+def _node_balance(y: np.ndarray, i: int, m: int, c: tuple) -> tuple[float, float, float]:
     """(shear rate V, drive, drag) at node i: the base condition γ_t(0) = −γ(0) at i = 0
     (drive −γ(0), drag 1), else the moment balance drag·γ_t = drive solved for V."""
     if i == 0:
         return -y[0], -y[0], 1.0
-    drive, drag = node_drive_drag(y, i, m, p)
+    drive, drag = node_drive_drag(y, i, m, c)
     return drive / drag, drive, drag
 
 
@@ -99,9 +146,10 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
     """Residual F(t, y, y') of the discretised RD model, written into ``r`` (shape (3m,))."""
     eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
     m = y.shape[0] // NV
+    c = balance_coefficients(p)
     for i in range(m):
         k = NV * i
-        rate, drive, drag = _node_balance(y, i, m, p)
+        rate, drive, drag = _node_balance(y, i, m, c)
         r[k] = yp[k] - rate if i == 0 else drag * yp[k] - drive
         dp, dm = motor_rates(y[k + 1], y[k + 2], rate, eta, f_star, zeta, feedback)
         r[k + 1] = yp[k + 1] - dp
@@ -117,9 +165,10 @@ def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     :func:`flagella_gym.numerics.bdf_kernel.advance`)."""
     eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
     m = y.shape[0] // NV
+    c = balance_coefficients(p)
     for i in range(m):
         k = NV * i
-        rate = _node_balance(y, i, m, p)[0]
+        rate = _node_balance(y, i, m, c)[0]
         out[k] = 0.0
         out[k + 1], out[k + 2] = motor_relaxation(rate, eta, f_star, zeta, feedback)
 
@@ -129,8 +178,9 @@ def shear_rate_into(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """γ_t (m,) from the moment balance for one state y (3m,), compiled (cf. shear_rate)."""
     m = y.shape[0] // NV
     out[0] = -y[0]
+    c = balance_coefficients(p)
     for i in range(1, m):
-        drive, drag = node_drive_drag(y, i, m, p)
+        drive, drag = node_drive_drag(y, i, m, c)
         out[i] = drive / drag
 
 
