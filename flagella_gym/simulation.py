@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from .control_ramp import SWITCH_RAMP, PendingSwitch, ramp_stages, stage_ends
 from .models import Model, get_model
 from .numerics.bdf import STIFF_KH, BDFHistory, BDFSolver
 from .numerics.ida import DAESolver
@@ -96,6 +97,8 @@ class Snapshot:
     pose: np.ndarray  # lab pose (x0, y0, θ0) of the base point and head angle
     history: BDFHistory | None = None
     body: Any = None  # the body's own saved state (Body.save)
+    switch: PendingSwitch | None = None  # a switch the next advance may still ramp
+    ramped_switches: int = 0
 
 
 def _solver(model: Model, params: MotorParams, options: SolverOptions, t: float,
@@ -109,6 +112,11 @@ def _solver(model: Model, params: MotorParams, options: SolverOptions, t: float,
         uband=model.uband, algebraic=model.algebraic_mask(points), rtol=options.rtol,
         atol=model.atol(points, options.atol_shape, options.atol_motors, options.atol_forces),
         nonnegative=model.motor_mask(points), max_steps=options.max_steps, **extra)
+
+
+def _reason(failure: Exception) -> str:
+    """A failure's reason without the 'solver failed at t = …' prefix."""
+    return getattr(failure, "reason", str(failure))
 
 
 def _check_params(model: Model, params: MotorParams) -> None:
@@ -150,6 +158,9 @@ class Simulation:
         self._solver = _solver(self._model, params, options, t, y, yp)
         if snapshot is not None and snapshot.history is not None:
             self._solver.resume(snapshot.history)
+        # the last set_params' state before it, until an advance consumes it (control_ramp)
+        self._switch = None if snapshot is None else snapshot.switch
+        self._ramped_switches = 0 if snapshot is None else snapshot.ramped_switches
 
     # -- state -------------------------------------------------------------------------
     @property
@@ -183,13 +194,26 @@ class Simulation:
         return {k: f[k][index] for k in ("gamma", "n_plus", "n_minus")}
 
     def statistics(self) -> dict:
-        return self._solver.statistics()
+        """The integrator's counters, and ``ramped_switches``: parameter switches that had to
+        be ramped (:mod:`~flagella_gym.control_ramp`)."""
+        return {**self._solver.statistics(), "ramped_switches": self._ramped_switches}
 
     # -- stepping ----------------------------------------------------------------------
     def advance(self, t: float) -> None:
         """Integrate to time ``t``.  Raises :class:`SolverFailure` (state kept at the last
-        good time) if the solver cannot get there."""
-        self.body.advance(self._solver, t)
+        good time) if the solver cannot get there.
+
+        The first advance after :meth:`set_params` that fails is made once more from the
+        state before the switch, with the switch ramped (:mod:`~flagella_gym.control_ramp`);
+        it raises only if that fails too.
+        """
+        switch, self._switch = self._switch, None
+        try:
+            self.body.advance(self._solver, t)
+        except (SolverFailure, RuntimeError) as failure:  # RuntimeError: a solver's own errors
+            if switch is None:
+                raise
+            self._ramp_switch(switch, t, failure)
 
     def try_advance(self, t: float) -> str:
         """:meth:`advance` to ``t``; returns '' or, if the solver could not get there, the
@@ -200,13 +224,60 @@ class Simulation:
             return str(exc)
         return ""
 
+    def switch_passed(self) -> None:
+        """The interval after the last :meth:`set_params` was integrated outside
+        :meth:`advance` (by the batched driver): the switch can no longer be ramped."""
+        self._switch = None
+
+    def ramp_params(self, params: MotorParams, t: float, ramp: float = SWITCH_RAMP) -> None:
+        """Switch to ``params`` gradually and integrate to ``t``: :data:`~flagella_gym.
+        control_ramp.RAMP_STAGES` equal stages over ``ramp`` τ (at most half the interval),
+        then ``params`` held.  What :meth:`advance` falls back to when an instantaneous switch
+        fails; raises SolverFailure."""
+        _check_params(self._model, params)
+        self._switch = None
+        self._ramp(self.params, params, self.t, t, ramp)
+
+    def _ramp(self, before: MotorParams, after: MotorParams, t_switch: float,
+              t: float, ramp: float = SWITCH_RAMP) -> None:
+        for stage, t_stage in zip(ramp_stages(before, after), stage_ends(t_switch, t, ramp)):
+            self._apply_params(stage)
+            self.body.advance(self._solver, float(t_stage))
+        if self.t < t:
+            self.body.advance(self._solver, t)
+
+    def _ramp_switch(self, switch: PendingSwitch, t: float, failure: Exception) -> None:
+        """Back to ``switch``'s state, then the switch to the current parameters ramped and
+        on to ``t``; raises SolverFailure naming both attempts if the ramp fails too."""
+        target = self.params
+        self._solver.restart(switch.t, switch.y, switch.yp,
+                             self._model.pack_params(switch.params, self.options.points))
+        self.body.load(switch.pose, switch.body)
+        self.params = switch.params
+        self.body.set_params(switch.params)
+        self._ramped_switches += 1
+        try:
+            self._ramp(switch.params, target, switch.t, t)
+        except (SolverFailure, RuntimeError) as again:
+            ramp = stage_ends(switch.t, t)[-1] - switch.t
+            raise SolverFailure(f"{_reason(failure)}; again with the switch ramped over "
+                                f"{ramp:.3g} τ: {_reason(again)}", self.t) from again
+
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
 
         The differential state (shape, motors, pose) is kept; internal forces and rates are
-        made consistent with the new parameters before the solver restarts.
+        made consistent with the new parameters before the solver restarts.  The state before
+        the switch is kept until the next :meth:`advance`, which ramps the switch if the
+        solver cannot make it at once (:mod:`~flagella_gym.control_ramp`).
         """
         _check_params(self._model, params)
+        y, yp = self.state
+        self._switch = PendingSwitch(self.t, y, yp, self.pose, self.body.save(), self.params)
+        self._apply_params(params)
+
+    def _apply_params(self, params: MotorParams) -> None:
+        """Restart the solver at the current state made consistent with ``params``."""
         y, yp = self._consistent(self.t, self._solver.y, self._solver.yp, params)
         self._solver.restart(self.t, y, yp, self._model.pack_params(params, self.options.points))
         self.params = params
@@ -231,7 +302,7 @@ class Simulation:
         if history is None:
             self.restart()
         return Snapshot(self.model, self.params, self.options, self.t, y, yp, self.pose,
-                        history, self.body.save())
+                        history, self.body.save(), self._switch, self._ramped_switches)
 
     def restart(self) -> None:
         """Discard the integrator's step history and continue from the current (t, y, y'),

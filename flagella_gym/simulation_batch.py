@@ -62,7 +62,11 @@ def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
         if rigid[i]:
             sim.body.take_batch_row(BodyRow(bodies.coefficients[i], bodies.pose[i],
                                             bodies.state[i], rows[i].dt))
-        reasons.append("" if ok[i] else sim.try_advance(float(t_out[i])))
+        if ok[i]:
+            sim.switch_passed()
+            reasons.append("")
+        else:   # finishes as alone: a failure right after a switch is retried ramped there
+            reasons.append(sim.try_advance(float(t_out[i])))
     return reasons
 
 

@@ -31,8 +31,8 @@ def test_documented_maxima_are_what_the_shipped_map_measured():
     """The maxima reach the issue's floor (activity 3, curvature 1.5, viscosity as before); the
     shipped map measured them: at constant controls every grid point completed and beats
     exactly where μa is above the Hopf threshold; under switching the default spans never
-    failed, and the maxima were run at every control interval on both models (their failure
-    rates are published, docs/wellposedness.md)."""
+    failed, and the maxima were run at every control interval on both models with at most
+    0.1 % of their steps failing (docs/wellposedness.md)."""
     from flagella_gym.envs.base import default_params
     from flagella_gym.physics.stability import critical_activity
     assert MAX_SPANS["activity_span"] >= 3.0 and MAX_SPANS["max_curvature"] >= 1.5
@@ -53,6 +53,8 @@ def test_documented_maxima_are_what_the_shipped_map_measured():
         assert {c["interval"] for c in maxima} == {c["interval"] for c in default} >= {0.05,
                                                                                        0.5, 5.0}
         assert sum(c["failures"] for c in default) == 0
+        # the issue's target at the maxima, every interval: at most 0.1 % of steps fail
+        assert sum(c["failures"] for c in maxima) <= 1e-3 * sum(c["steps"] for c in maxima)
 
 
 def _extreme_episode(model: str, steps: int, interval: float, seed: int = 0) -> dict:

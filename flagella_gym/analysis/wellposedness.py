@@ -96,8 +96,9 @@ def stress_case(model: str, spans: tuple[float, float, float], interval: float,
     step) on Chemotaxis-v0 of ``model`` at ``spans`` = (activity_span, viscosity_span,
     max_curvature), ``interval`` τ per step, for ``tau`` τ (at least ``min_steps`` steps);
     episodes restart when they end
-    (a failure ends one).  Returns steps, failures, failure_rate, steps_per_s and the
-    reasons seen."""
+    (a failure ends one).  Returns steps, failures, failure_rate, steps_per_s,
+    ramped_switches (switches the solver made only ramped, :mod:`~flagella_gym.control_ramp`)
+    and the reasons seen."""
     import gymnasium as gym
     activity_span, viscosity_span, max_curvature = spans
     env = gym.make("flagella_gym/Chemotaxis-v0", model=model, control_interval=interval,
@@ -108,6 +109,7 @@ def stress_case(model: str, spans: tuple[float, float, float], interval: float,
     rng = np.random.default_rng(seed)
     steps = max(min_steps, round(tau / interval))
     failures, reasons = 0, set()
+    ramped = ramped_before = 0    # switches ramped (control_ramp), counted per episode
     start = time.perf_counter()
     for a in rng.choice([-1.0, 1.0], size=(steps, 3)):
         obs, _, terminated, truncated, info = env.step(a.astype(np.float32))
@@ -116,13 +118,16 @@ def stress_case(model: str, spans: tuple[float, float, float], interval: float,
         if info["solver_failed"]:
             failures += 1
             reasons.add(info.get("failure_reason", "")[:80])
+        ramped_now = info["solver"].get("ramped_switches", 0)
+        ramped, ramped_before = ramped + ramped_now - ramped_before, ramped_now
         if terminated or truncated:
             env.reset()
+            ramped_before = 0
     wall = time.perf_counter() - start
     return {"model": model, "activity_span": activity_span, "viscosity_span": viscosity_span,
             "max_curvature": max_curvature, "interval": interval, "steps": steps,
             "failures": failures, "failure_rate": failures / steps, "steps_per_s": steps / wall,
-            "reasons": sorted(reasons)}
+            "ramped_switches": ramped, "reasons": sorted(reasons)}
 
 
 def _stress_all(folder: str, models: tuple[str, ...], log: Callable[[str], None]) -> list[dict]:

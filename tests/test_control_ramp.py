@@ -1,0 +1,115 @@
+"""Ramped control switches (flagella_gym.control_ramp): the stages, the retry after a switch the
+solver cannot make at once, and what a ramp does to a switch that needs none."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flagella_gym.control_ramp import SWITCH_RAMP, ramp_stages, stage_ends
+from flagella_gym.envs.limit_cycle import limit_cycle, place
+from flagella_gym.parameters import SwimmerParams
+from flagella_gym.simulation import Simulation, Snapshot, SolverOptions
+from flagella_gym.simulation_batch import advance_all
+
+BEFORE = SwimmerParams(mu_a=6000.0, sp=0.5, curvature=-1.5)
+AFTER = SwimmerParams(mu_a=6000.0 / 9, sp=2.0, curvature=1.5)
+
+
+def test_ramp_stages_are_geometric_in_the_scales_and_linear_in_the_rest():
+    stages = ramp_stages(BEFORE, AFTER, 4)
+    assert len(stages) == 4 and stages[-1] is AFTER
+    middle = stages[1]
+    assert middle.mu_a == pytest.approx(math.sqrt(6000.0 * 6000.0 / 9))   # 2000
+    assert middle.sp == pytest.approx(1.0)
+    assert middle.curvature == pytest.approx(0.0, abs=1e-15)
+    assert stages[0].mu_a == pytest.approx(6000.0 * 9 ** -0.25)
+    for stage in stages:     # what does not change is not touched
+        assert (stage.mu, stage.eta, stage.zeta, stage.head_major) == \
+            (BEFORE.mu, BEFORE.eta, BEFORE.zeta, BEFORE.head_major)
+    with pytest.raises(ValueError, match="stages"):
+        ramp_stages(BEFORE, AFTER, 0)
+
+
+def test_a_ramp_takes_at_most_half_of_a_short_interval():
+    np.testing.assert_allclose(stage_ends(1.0, 2.0), 1.0 + SWITCH_RAMP * np.arange(1, 5) / 4)
+    np.testing.assert_allclose(stage_ends(1.0, 1.01), 1.0 + 0.005 * np.arange(1, 5) / 4)
+    with pytest.raises(ValueError, match="t_end"):
+        stage_ends(1.0, 1.0)
+
+
+def _saved_switch() -> tuple[Snapshot, SwimmerParams]:
+    """A chemoEH state of the maxima stress case (activity, viscosity, asymmetry spans 3, 2,
+    1.5; 0.05 τ steps) just before μa fell 9× (6000 → 667) at Sp = 2, C = 1.5: the
+    instantaneous switch fails within 1e-3 τ (error test at h ~ 1e-19 in the IDA window)."""
+    data = np.load(Path(__file__).parent / "data" / "chemoeh_abrupt_switch.npz")
+
+    def params(prefix):
+        return SwimmerParams(**{k[len(prefix):]: data[k].item() for k in data.files
+                                if k.startswith(prefix)})
+    snap = Snapshot("chemoeh", params("before_"), SolverOptions(points=51), float(data["t"]),
+                    data["y"], data["yp"], data["pose"])
+    return snap, params("after_")
+
+
+def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped():
+    snap, after = _saved_switch()
+    instant = Simulation.restore(snap)
+    instant.set_params(after)
+    instant.switch_passed()            # no state to go back to: the switch stays abrupt
+    assert instant.try_advance(snap.t + 0.05) != ""
+
+    retried = Simulation.restore(snap)
+    retried.set_params(after)
+    assert retried.try_advance(snap.t + 0.05) == ""
+    assert retried.statistics()["ramped_switches"] == 1 and retried.params == after
+    f = retried.fields()
+    for n in (f["n_plus"], f["n_minus"]):
+        assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
+
+    # the retry is the public ramp from the state before the switch, bit for bit
+    ramped = Simulation.restore(snap)
+    ramped.ramp_params(after, snap.t + 0.05)
+    np.testing.assert_array_equal(ramped.state[0], retried.state[0])
+
+    # and the batched driver's swimmer retries the same way
+    batched = Simulation.restore(snap)
+    batched.set_params(after)
+    assert advance_all([batched], [snap.t + 0.05]) == [""]
+    np.testing.assert_array_equal(batched.state[0], retried.state[0])
+    assert batched.statistics()["ramped_switches"] == 1
+
+
+def test_a_switch_that_needs_no_ramp_is_not_ramped():
+    snap, after = _saved_switch()
+    params = snap.params.replace(curvature=1.0)      # a small change of C at μa = 6000
+    sim = Simulation.restore(snap)
+    sim.set_params(params)
+    assert sim.try_advance(snap.t + 0.05) == ""
+    assert sim.statistics()["ramped_switches"] == 0
+
+
+def test_a_ramp_perturbs_the_switch_in_proportion_to_its_length():
+    """A ramp of length r is an O(r) change of the switch (the shape 2 τ after a switch of
+    all three controls converges linearly to the instantaneous switch's as r → 0): halving
+    r halves the difference."""
+    params = SwimmerParams()
+    options = SolverOptions(points=51)
+    snap = place(limit_cycle("chemoeh", params, options, phases=16).snapshots[3], 0, 0, 0)
+    after = params.replace(mu_a=params.mu_a * 1.5 ** 2, curvature=1.0, sp=2.0)
+
+    def gamma_after(ramp: float) -> np.ndarray:
+        sim = Simulation.restore(snap)
+        if ramp:
+            sim.ramp_params(after, snap.t + 2.0, ramp)
+        else:
+            sim.set_params(after)
+            sim.advance(snap.t + 2.0)
+        return sim.fields()["gamma"]
+
+    instant = gamma_after(0.0)
+    gaps = [np.abs(gamma_after(r) - instant).max() for r in (0.01, 0.005, 0.0025)]
+    assert 0.0 < gaps[0] < 0.05                       # rad, against a beat of ~0.65 rad RMS
+    for longer, shorter in zip(gaps, gaps[1:]):
+        assert longer / shorter == pytest.approx(2.0, rel=0.15)
