@@ -192,9 +192,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_sweep(args: argparse.Namespace) -> int:
-    from .bench.sweep import early_stop_effect, run_sweep_bench
+    from .bench.sweep import SWEEP_BENCH_SAMPLE, early_stop_effect, run_sweep_bench
     log = (lambda *_: None) if args.json else print
-    report = run_sweep_bench(sample=args.sample, seed=args.seed, log=log)
+    sample = SWEEP_BENCH_SAMPLE if args.sample is None else args.sample
+    report = run_sweep_bench(sample=sample, seed=args.seed, log=log)
     if args.early_stop:
         report["early_stop"] = early_stop_effect(sample=args.early_stop, log=log)
     _emit(report)
@@ -481,7 +482,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     bsweep = bench_kinds.add_parser("sweep", help="paper-grid sample on Dask, 1 and 2 workers")
     bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
-    bsweep.add_argument("--sample", type=int, default=16, help="paper-grid runs per measurement")
+    bsweep.add_argument("--sample", type=int, default=None,
+                        help="paper-grid runs per measurement (default 48: in a smaller sample "
+                             "one run can be half the work, which caps the 2-worker speedup)")
     bsweep.add_argument("--seed", type=int, default=0)
     bsweep.add_argument("--early-stop", type=int, default=0, metavar="RUNS",
                         help="also measure the opt-in early stop on RUNS other grid runs "

@@ -4,6 +4,7 @@ functions as written, on small cases (benchmarks, not timings: no wall time is a
 import json
 
 import numpy as np
+import pytest
 
 from flagella_gym.cli import main
 
@@ -49,3 +50,17 @@ def test_bench_sweep_json_reports_worker_time_and_projection(capsys):
     # the paper sweep's projection: 5460 runs of that worker time on 2 workers
     assert report["projected_paper_sweep_s"] == report["projected_full_sweep_min"] * 60.0
     assert report["projected_paper_sweep_s"] >= 5460 * report["worker_s_per_run"] / 2 * 0.999
+    # two runs on two workers: at most 2x, and exactly 2x only if they cost the same
+    share = report["longest_run_share"]
+    assert 0.5 <= share < 1.0
+    assert report["speedup_bound_2_workers"] == pytest.approx(1.0 / share)
+    # the runs' own span excludes the cluster's start-up, which is part of the wall time
+    assert report["startup_s_1_worker"] > 0 and report["startup_s_2_workers"] > 0
+    assert report["speedup_2_workers_runs_only"] > 0
+
+
+def test_the_speedup_bound_is_set_by_the_longest_run():
+    from flagella_gym.bench.sweep import speedup_bound
+    assert speedup_bound([1.0, 1.0, 1.0, 1.0]) == 2.0          # even runs pack perfectly
+    assert speedup_bound([17.1, 14.1]) == pytest.approx(31.2 / 17.1)
+    assert speedup_bound([3.0, 1.0, 1.0, 1.0], workers=3) == 2.0

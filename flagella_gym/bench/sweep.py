@@ -11,6 +11,16 @@ Reports runs/s, the 2-worker speedup and two projections of all 5460 runs on 2 w
 * ``projected_from_sample_rate_min``: 5460 / the sample's 2-worker runs/s.  Pessimistic for
   small samples: their makespan is set by the longest run (runs differ 50-fold in cost).
 
+``speedup_2_workers`` is the ratio of wall times, cluster start-up included (a few seconds,
+which a full sweep amortises); ``speedup_2_workers_runs_only`` the ratio of the spans from the
+first run's start to the last run's end (the records' ``started`` and ``wall_time_s``).
+``run_time_ratio_2_workers`` is the summed worker time on 2 workers over that on 1: above 1
+where the two cores slow each other down (shared caches and memory bandwidth).
+``speedup_bound_2_workers`` is the most the sample's own run times allow
+(:func:`speedup_bound`): in a 16-run sample one run can be half of the worker time, so
+``speedup_2_workers`` cannot exceed ≈ 1.87 there, whatever the scheduler does
+(:data:`SWEEP_BENCH_SAMPLE`).
+
 Cluster start-up is included; compilation is not (done once here first; workers load numba's
 on-disk cache).
 """
@@ -30,10 +40,15 @@ from ..sweeps.dask_driver import run_runs
 from ..sweeps.spec import Run
 from ..sweeps.store import SweepStore
 
-__all__ = ["run_sweep_bench", "early_stop_effect"]
+__all__ = ["run_sweep_bench", "early_stop_effect", "speedup_bound", "SWEEP_BENCH_SAMPLE"]
 
 TARGET_MINUTES = 30.0
 TARGET_SPEEDUP = 1.7
+
+#: Runs per measurement.  The grid's costs differ 50-fold: in the 16 runs of seed 0 one run
+#: (μa = 10⁴, η = 0.06) is 53 % of the worker time, which caps 2 workers at 1.87× however they
+#: are scheduled; in 48 runs the longest is 23 % and the cap is 2 (a full sweep's case).
+SWEEP_BENCH_SAMPLE = 48
 
 
 def _runs(points: list[dict], early_stop: bool = False) -> list[Run]:
@@ -78,32 +93,55 @@ def early_stop_effect(sample: int = 12, seed: int = 1,
     return out
 
 
-def _timed(points: list[dict], workers: int) -> tuple[float, dict, float]:
-    """Wall time, the driver's report and the summed per-run worker time (s)."""
+def _timed(points: list[dict], workers: int) -> tuple[float, dict, list[float], float]:
+    """Wall time, the driver's report, each run's worker time and the span from the first
+    run's start to the last run's end (s; the wall time without cluster start-up)."""
     with tempfile.TemporaryDirectory() as store:
         start = time.perf_counter()
         runs = _runs(points)
         report = run_runs(runs, store, workers=workers, progress=False, log=lambda *_: None)
         wall = time.perf_counter() - start
-        busy = sum(r.get("wall_time_s", 0.0) for r in SweepStore(store).records())
-        return wall, report, busy
+        records = SweepStore(store).records()
+        busy = [r.get("wall_time_s", 0.0) for r in records]
+        span = (max(r["started"] + r["wall_time_s"] for r in records)
+                - min(r["started"] for r in records))
+        return wall, report, busy, span
 
 
-def run_sweep_bench(sample: int = 16, seed: int = 0,
+def speedup_bound(run_times: list[float], workers: int = 2) -> float:
+    """The largest speedup ``workers`` can give over one on runs of these worker times (s):
+    total / max(longest run, total / workers), start-up ignored.  A sample whose longest run
+    is most of its total cannot show the speedup of a full sweep, where thousands of runs pack
+    evenly."""
+    total = sum(run_times)
+    return total / max(max(run_times), total / workers)
+
+
+def run_sweep_bench(sample: int = SWEEP_BENCH_SAMPLE, seed: int = 0,
                     log: Callable[[str], None] = print) -> dict:
     """Time the same ``sample`` grid runs on 1 and on 2 workers."""
+    if not isinstance(sample, int) or sample < 1:
+        raise ValueError(f"sample must be an integer in [1, inf), got {sample!r}")
     simulate_rd(preset("bull-sperm"), 0.1)   # compile into the shared on-disk cache
     grid = paper_grid()
     rng = np.random.default_rng(seed)
     points = [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]
     log(f"paper grid: {len(grid)} runs; timing the same {sample} on 1 and on 2 workers")
-    t1, r1, busy1 = _timed(points, 1)
+    t1, r1, runs1, span1 = _timed(points, 1)
+    busy1 = sum(runs1)
+    bound = speedup_bound(runs1)
     log(f"  1 worker : {t1:.1f} s ({r1['completed']}/{sample} completed, "
-        f"{busy1 / sample:.2f} s of worker time per run)")
-    t2, r2, busy2 = _timed(points, 2)
+        f"{busy1 / sample:.2f} s of worker time per run; the longest run is "
+        f"{max(runs1) / busy1:.0%} of it, so 2 workers can give at most {bound:.2f}x)")
+    t2, r2, runs2, span2 = _timed(points, 2)
+    busy2 = sum(runs2)
     efficiency = busy2 / (2 * t2)
     log(f"  2 workers: {t2:.1f} s ({r2['completed']}/{sample} completed, "
         f"efficiency {efficiency:.2f})")
+    log(f"  from the first run's start to the last one's end: {span1:.1f} s and {span2:.1f} s "
+        f"(speedup {span1 / span2:.2f}x; cluster start-up {t1 - span1:.1f} and "
+        f"{t2 - span2:.1f} s); each run took {busy2 / busy1:.2f}x its 1-worker time with "
+        f"both cores busy")
     rate1, rate2 = sample / t1, sample / t2
     per_run = busy1 / sample
     projected = len(grid) * per_run / 2 / efficiency / 60.0
@@ -112,6 +150,10 @@ def run_sweep_bench(sample: int = 16, seed: int = 0,
         f"{by_rate:.0f} min from this sample's rate")
     return {"sample": sample, "runs_per_s_1_worker": rate1, "runs_per_s_2_workers": rate2,
             "speedup_2_workers": rate2 / rate1, "worker_s_per_run": per_run,
+            "speedup_bound_2_workers": bound, "longest_run_share": max(runs1) / busy1,
+            "speedup_2_workers_runs_only": span1 / span2,
+            "startup_s_1_worker": t1 - span1, "startup_s_2_workers": t2 - span2,
+            "run_time_ratio_2_workers": busy2 / busy1,
             "efficiency_2_workers": efficiency, "projected_full_sweep_min": projected,
             "projected_from_sample_rate_min": by_rate,
             "projected_paper_sweep_s": projected * 60.0,
