@@ -19,9 +19,9 @@ solver can do at once is never ramped (its trajectory is unchanged bit for bit),
 one is counted (``statistics()["ramped_switches"]``, the envs' ``info["solver"]``).
 
 Physically a ramp of 0.01 τ is a control that takes 0.3 % of a beat period to act, which no
-real change of ATP, viscosity or asymmetry beats; measured against the instantaneous switch
-where both succeed, it moves the swimmer by far less than the solver's tolerance moves a 100 τ
-episode (tests/test_control_ramp.py).
+real change of ATP, viscosity or asymmetry beats.  Against the instantaneous switch where both
+succeed it is an O(ramp) change: the chemoEH shape 2 τ after a switch of all three controls
+differs by 0.008 rad at 0.01 τ, half that at 0.005 τ (tests/test_control_ramp.py).
 """
 
 from __future__ import annotations

@@ -85,7 +85,9 @@ class Snapshot:
     its step history: a simulation restored from it takes the same steps as the original, bit
     for bit.  Without a history (IDA runs, cached limit-cycle states,
     :func:`~flagella_gym.envs.limit_cycle.place`) a restore starts a fresh step history at
-    (t, y, y').
+    (t, y, y').  A snapshot taken between :meth:`Simulation.set_params` and the next advance
+    carries the state before that switch (``switch``), so the copy ramps it where the original
+    would (:mod:`~flagella_gym.control_ramp`); ``ramped_switches`` is the count so far.
     """
 
     model: str
@@ -205,7 +207,8 @@ class Simulation:
 
         The first advance after :meth:`set_params` that fails is made once more from the
         state before the switch, with the switch ramped (:mod:`~flagella_gym.control_ramp`);
-        it raises only if that fails too.
+        it raises only if that fails too, leaving the simulation where the ramp stopped, at
+        the parameters of the stage it was in (``params`` says which).
         """
         switch, self._switch = self._switch, None
         try:
@@ -224,7 +227,7 @@ class Simulation:
             return str(exc)
         return ""
 
-    def switch_passed(self) -> None:
+    def forget_switch(self) -> None:
         """The interval after the last :meth:`set_params` was integrated outside
         :meth:`advance` (by the batched driver): the switch can no longer be ramped."""
         self._switch = None
@@ -233,13 +236,17 @@ class Simulation:
         """Switch to ``params`` gradually and integrate to ``t``: :data:`~flagella_gym.
         control_ramp.RAMP_STAGES` equal stages over ``ramp`` τ (at most half the interval),
         then ``params`` held.  What :meth:`advance` falls back to when an instantaneous switch
-        fails; raises SolverFailure."""
+        fails (a ramp asked for is not counted in ``ramped_switches``); raises
+        SolverFailure."""
         _check_params(self._model, params)
+        check_range("t", t, low=self.t, low_open=True)
         self._switch = None
         self._ramp(self.params, params, self.t, t, ramp)
 
     def _ramp(self, before: MotorParams, after: MotorParams, t_switch: float,
               t: float, ramp: float = SWITCH_RAMP) -> None:
+        """From ``before`` (the parameters now) to ``after`` in stages ending at
+        :func:`~flagella_gym.control_ramp.stage_ends`, then ``after`` held to ``t`` (τ)."""
         for stage, t_stage in zip(ramp_stages(before, after), stage_ends(t_switch, t, ramp)):
             self._apply_params(stage)
             self.body.advance(self._solver, float(t_stage))
@@ -255,13 +262,14 @@ class Simulation:
         self.body.load(switch.pose, switch.body)
         self.params = switch.params
         self.body.set_params(switch.params)
-        self._ramped_switches += 1
         try:
             self._ramp(switch.params, target, switch.t, t)
         except (SolverFailure, RuntimeError) as again:
             ramp = stage_ends(switch.t, t)[-1] - switch.t
             raise SolverFailure(f"{_reason(failure)}; again with the switch ramped over "
-                                f"{ramp:.3g} τ: {_reason(again)}", self.t) from again
+                                f"{ramp:.3g} τ: {_reason(again)}",
+                                getattr(again, "t", self.t)) from again
+        self._ramped_switches += 1
 
     def set_params(self, params: MotorParams) -> None:
         """Continue with new parameters (e.g. μa, Sp or C changed by a controller).
@@ -272,9 +280,13 @@ class Simulation:
         solver cannot make it at once (:mod:`~flagella_gym.control_ramp`).
         """
         _check_params(self._model, params)
-        y, yp = self.state
-        self._switch = PendingSwitch(self.t, y, yp, self.pose, self.body.save(), self.params)
+        # the state to go back to: the one before the first change since the last advance
+        before = self._switch
+        if before is None and params != self.params:
+            y, yp = self.state
+            before = PendingSwitch(self.t, y, yp, self.pose, self.body.save(), self.params)
         self._apply_params(params)
+        self._switch = before
 
     def _apply_params(self, params: MotorParams) -> None:
         """Restart the solver at the current state made consistent with ``params``."""
@@ -322,14 +334,14 @@ class Simulation:
         t_start = self.t
         times = output_times(t_end, save_every, t_start)
         start = _time.perf_counter()
-        if self.body.steps_with_solver:
+        if self.body.steps_with_solver and self._switch is None:
             # the integrator alone moves the state: one call for all outputs
             states = np.empty((len(times) + 1, self._solver.y.size))
             states[0] = self._solver.y
             count, failure = self._solver.advance_many(times, states[1:])
             done, states = np.concatenate([[t_start], times[:count]]), states[:count + 1]
             poses = np.array([self.body.pose(y) for y in states])
-        else:
+        else:   # output by output: a body beside the integrator, or a switch to ramp if need be
             done, states, poses, failure = self._advance_through(times)
         reason, t_fail = (failure.reason, failure.t) if failure else ("", math.nan)
         wall = _time.perf_counter() - start

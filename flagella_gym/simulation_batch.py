@@ -63,7 +63,7 @@ def _advance_group(sims: list, t_out: np.ndarray) -> list[str]:
             sim.body.take_batch_row(BodyRow(bodies.coefficients[i], bodies.pose[i],
                                             bodies.state[i], rows[i].dt))
         if ok[i]:
-            sim.switch_passed()
+            sim.forget_switch()
             reasons.append("")
         else:   # finishes as alone: a failure right after a switch is retried ramped there
             reasons.append(sim.try_advance(float(t_out[i])))

@@ -55,7 +55,7 @@ def test_bench_sweep_json_reports_worker_time_and_projection(capsys):
     assert 0.5 <= share < 1.0
     assert report["speedup_bound_2_workers"] == pytest.approx(1.0 / share)
     # the runs' own span excludes the cluster's start-up, which is part of the wall time
-    assert report["startup_s_1_worker"] > 0 and report["startup_s_2_workers"] > 0
+    assert report["overhead_s_1_worker"] > 0 and report["overhead_s_2_workers"] > 0
     assert report["speedup_2_workers_runs_only"] > 0
 
 

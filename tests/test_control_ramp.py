@@ -2,6 +2,7 @@
 solver cannot make at once, and what a ramp does to a switch that needs none."""
 
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,8 @@ import pytest
 
 from flagella_gym.control_ramp import SWITCH_RAMP, ramp_stages, stage_ends
 from flagella_gym.envs.limit_cycle import limit_cycle, place
-from flagella_gym.parameters import SwimmerParams
+from flagella_gym.numerics.solver import SolverFailure
+from flagella_gym.parameters import MotorParams, SwimmerParams
 from flagella_gym.simulation import Simulation, Snapshot, SolverOptions
 from flagella_gym.simulation_batch import advance_all
 
@@ -57,7 +59,7 @@ def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped():
     snap, after = _saved_switch()
     instant = Simulation.restore(snap)
     instant.set_params(after)
-    instant.switch_passed()            # no state to go back to: the switch stays abrupt
+    instant.forget_switch()            # no state to go back to: the switch stays abrupt
     assert instant.try_advance(snap.t + 0.05) != ""
 
     retried = Simulation.restore(snap)
@@ -113,3 +115,92 @@ def test_a_ramp_perturbs_the_switch_in_proportion_to_its_length():
     assert 0.0 < gaps[0] < 0.05                       # rad, against a beat of ~0.65 rad RMS
     for longer, shorter in zip(gaps, gaps[1:]):
         assert longer / shorter == pytest.approx(2.0, rel=0.15)
+
+
+def _fail_first_advances(monkeypatch, sim: Simulation, count: int = 1,
+                         after: int = 0) -> None:
+    """After ``after`` more calls, the next ``count`` calls of ``sim``'s integrator raise
+    SolverFailure: a switch the solver 'cannot make', on any model and state."""
+    solver, original = sim.solver, sim.solver.advance
+    calls = [0]
+
+    def advance(t):
+        calls[0] += 1
+        if after < calls[0] <= after + count:
+            raise SolverFailure("injected", solver.t)
+        return original(t)
+    monkeypatch.setattr(solver, "advance", advance)
+
+
+def _rd_at(t: float) -> Simulation:
+    sim = Simulation("rd", MotorParams(), SolverOptions(points=51))
+    sim.advance(t)
+    return sim
+
+
+def test_a_ramped_decoupled_switch_goes_back_to_the_pose_before_it(monkeypatch):
+    """The decoupled body moves beside the integrator: the retry restores its pose and velocity
+    cache, so it ends where a ramp from the state before the switch does, bit for bit."""
+    params = SwimmerParams()
+    snap = place(limit_cycle("decoupled", params, SolverOptions(points=51),
+                             phases=16).snapshots[5], 0.2, -0.1, 0.7)
+    after = params.replace(mu_a=3000.0, curvature=-0.5)
+    retried = Simulation.restore(snap)
+    retried.advance(snap.t + 0.035)
+    before = retried.snapshot()
+    retried.set_params(after)
+    # the first pose sub-step (0.01 τ) after the switch moves the pose; the second fails
+    _fail_first_advances(monkeypatch, retried, after=1)
+    retried.advance(before.t + 0.5)
+    assert retried.statistics()["ramped_switches"] == 1
+    ramped = Simulation.restore(before)
+    ramped.ramp_params(after, before.t + 0.5)
+    np.testing.assert_array_equal(retried.pose, ramped.pose)
+    np.testing.assert_array_equal(retried.state[0], ramped.state[0])
+
+
+def test_a_switch_pickled_before_its_advance_is_ramped_by_the_copy_too(monkeypatch):
+    sim = _rd_at(1.0)
+    sim.set_params(sim.params.replace(mu_a=3000.0))
+    copy = Simulation.restore(pickle.loads(pickle.dumps(sim.snapshot())))
+    for s in (sim, copy):
+        _fail_first_advances(monkeypatch, s)
+        s.advance(1.2)
+        assert s.statistics()["ramped_switches"] == 1
+    np.testing.assert_array_equal(sim.state[0], copy.state[0])
+
+
+def test_a_whole_run_after_a_switch_ramps_it_as_an_advance_does(monkeypatch):
+    sim, ramped = _rd_at(1.0), _rd_at(1.0)
+    after = sim.params.replace(mu_a=3000.0)
+    sim.set_params(after)
+    _fail_first_advances(monkeypatch, sim)
+    ds = sim.run(1.5, save_every=0.1)
+    assert ds.attrs["status"] == "completed" and sim.statistics()["ramped_switches"] == 1
+    ramped.ramp_params(after, 1.1)
+    ramped.advance(1.5)
+    np.testing.assert_array_equal(sim.state[0], ramped.state[0])
+
+
+def test_a_failed_ramp_says_so_and_stops_at_its_stage(monkeypatch):
+    sim = _rd_at(1.0)
+    before = sim.params
+    after = before.replace(mu_a=8000.0, curvature=1.0)
+    sim.set_params(after)
+    _fail_first_advances(monkeypatch, sim, 2)       # the switch and its first stage
+    reason = sim.try_advance(1.05)
+    assert "injected; again with the switch ramped over 0.01 τ: injected" in reason
+    assert sim.statistics()["ramped_switches"] == 0   # only ramps that got through count
+    assert sim.params == ramp_stages(before, after)[0] and sim.t == 1.0
+
+
+def test_no_change_of_parameters_is_no_switch(monkeypatch):
+    """set_params with the parameters it has (e.g. to make the rates consistent) keeps no
+    state to go back to: a failure after it is the advance's own."""
+    sim = _rd_at(1.0)
+    sim.set_params(sim.params)
+    _fail_first_advances(monkeypatch, sim)
+    with pytest.raises(SolverFailure, match="injected"):
+        sim.advance(1.1)
+    with pytest.raises(ValueError, match="t must be"):
+        sim.ramp_params(sim.params.replace(mu_a=3000.0), sim.t)

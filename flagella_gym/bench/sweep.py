@@ -13,7 +13,8 @@ Reports runs/s, the 2-worker speedup and two projections of all 5460 runs on 2 w
 
 ``speedup_2_workers`` is the ratio of wall times, cluster start-up included (a few seconds,
 which a full sweep amortises); ``speedup_2_workers_runs_only`` the ratio of the spans from the
-first run's start to the last run's end (the records' ``started`` and ``wall_time_s``).
+first run's start to the last run's end (the records' ``started`` and ``wall_time_s``), and
+``overhead_s_*`` the rest of each wall time (cluster start-up, teardown, reading the store).
 ``run_time_ratio_2_workers`` is the summed worker time on 2 workers over that on 1: above 1
 where the two cores slow each other down (shared caches and memory bandwidth).
 ``speedup_bound_2_workers`` is the most the sample's own run times allow
@@ -47,7 +48,7 @@ TARGET_SPEEDUP = 1.7
 
 #: Runs per measurement.  The grid's costs differ 50-fold: in the 16 runs of seed 0 one run
 #: (μa = 10⁴, η = 0.06) is 53 % of the worker time, which caps 2 workers at 1.87× however they
-#: are scheduled; in 48 runs the longest is 23 % and the cap is 2 (a full sweep's case).
+#: are scheduled; in 48 runs the longest is 22 % and the cap is 2 (a full sweep's case).
 SWEEP_BENCH_SAMPLE = 48
 
 
@@ -139,7 +140,7 @@ def run_sweep_bench(sample: int = SWEEP_BENCH_SAMPLE, seed: int = 0,
     log(f"  2 workers: {t2:.1f} s ({r2['completed']}/{sample} completed, "
         f"efficiency {efficiency:.2f})")
     log(f"  from the first run's start to the last one's end: {span1:.1f} s and {span2:.1f} s "
-        f"(speedup {span1 / span2:.2f}x; cluster start-up {t1 - span1:.1f} and "
+        f"(speedup {span1 / span2:.2f}x; cluster start-up and teardown {t1 - span1:.1f} and "
         f"{t2 - span2:.1f} s); each run took {busy2 / busy1:.2f}x its 1-worker time with "
         f"both cores busy")
     rate1, rate2 = sample / t1, sample / t2
@@ -152,7 +153,7 @@ def run_sweep_bench(sample: int = SWEEP_BENCH_SAMPLE, seed: int = 0,
             "speedup_2_workers": rate2 / rate1, "worker_s_per_run": per_run,
             "speedup_bound_2_workers": bound, "longest_run_share": max(runs1) / busy1,
             "speedup_2_workers_runs_only": span1 / span2,
-            "startup_s_1_worker": t1 - span1, "startup_s_2_workers": t2 - span2,
+            "overhead_s_1_worker": t1 - span1, "overhead_s_2_workers": t2 - span2,
             "run_time_ratio_2_workers": busy2 / busy1,
             "efficiency_2_workers": efficiency, "projected_full_sweep_min": projected,
             "projected_from_sample_rate_min": by_rate,

@@ -109,4 +109,4 @@ def place(snapshot: Snapshot, x: float, y: float, heading: float) -> Snapshot:
     body = get_model(snapshot.model).new_body(snapshot.params)
     state, rate, pose = body.place(snapshot.y, snapshot.yp, snapshot.pose, (x, y, heading))
     return dataclasses.replace(snapshot, y=state, yp=rate, pose=pose, history=None,
-                               body=None)
+                               body=None, switch=None)
