@@ -3,10 +3,10 @@ solver cannot make at once, and what a ramp does to a switch that needs none."""
 
 import math
 import pickle
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _saved_states import saved_chemoeh_switch
 
 from flagella_gym.control_ramp import SWITCH_RAMP, ramp_stages, stage_ends
 from flagella_gym.envs.limit_cycle import limit_cycle, place
@@ -45,14 +45,7 @@ def _saved_switch() -> tuple[Snapshot, SwimmerParams]:
     """A chemoEH state of the maxima stress case (activity, viscosity, asymmetry spans 3, 2,
     1.5; 0.05 τ steps) just before μa fell 9× (6000 → 667) at Sp = 2, C = 1.5: the
     instantaneous switch fails within 1e-3 τ (error test at h ~ 1e-19 in the IDA window)."""
-    data = np.load(Path(__file__).parent / "data" / "chemoeh_abrupt_switch.npz")
-
-    def params(prefix):
-        return SwimmerParams(**{k[len(prefix):]: data[k].item() for k in data.files
-                                if k.startswith(prefix)})
-    snap = Snapshot("chemoeh", params("before_"), SolverOptions(points=51), float(data["t"]),
-                    data["y"], data["yp"], data["pose"])
-    return snap, params("after_")
+    return saved_chemoeh_switch("chemoeh_abrupt_switch")
 
 
 def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped():

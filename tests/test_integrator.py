@@ -176,22 +176,17 @@ def test_a_consistent_restart_exists_next_to_a_team_at_the_exponent_cap():
     rows of ~1e129 at the old y').  The consistent restart must find the state that exists
     there (it did not while difference increments were scaled by the largest row of their
     band, ~1e120 for a shear-rate column), and the 0.05 τ step then runs."""
-    from flagella_gym.numerics.consistency import consistent_state
-    from flagella_gym.parameters import SwimmerParams
-    from flagella_gym.simulation import Snapshot
-    data = np.load(Path(__file__).parent / "data" / "chemoeh_switch_at_the_cap.npz")
+    from _saved_states import saved_chemoeh_switch
 
-    def params(prefix):
-        return SwimmerParams(**{k[len(prefix):]: data[k].item() for k in data.files
-                                if k.startswith(prefix)})
-    t0 = float(data["t"])
-    sim = Simulation.restore(Snapshot("chemoeh", params("before_"), SolverOptions(points=51),
-                                      t0, data["y"], data["yp"], data["pose"]))
-    sim.set_params(params("after_"))
+    from flagella_gym.numerics.consistency import consistent_state
+    snap, after = saved_chemoeh_switch("chemoeh_switch_at_the_cap")
+    t0 = snap.t
+    sim = Simulation.restore(snap)
+    sim.set_params(after)
     y, yp = sim.state
     # consistent: solved again from the restart state, Newton stays where it is
     model = sim._model
-    p = model.pack_params(params("after_"), 51)
+    p = model.pack_params(after, 51)
     again = consistent_state(model.residual, p, t0, y, yp, model.algebraic_mask(51),
                              model.lband, model.uband)
     np.testing.assert_allclose(again[1], yp, rtol=1e-6, atol=1e-6 * np.abs(yp).max())
