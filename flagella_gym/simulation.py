@@ -257,11 +257,10 @@ class Simulation:
         """Back to ``switch``'s state, then the switch to the current parameters ramped and
         on to ``t``; raises SolverFailure naming both attempts if the ramp fails too."""
         target = self.params
-        self._solver.restart(switch.t, switch.y, switch.yp,
-                             self._model.pack_params(switch.params, self.options.points))
+        # the state before the switch; the ramp's first stage makes it consistent with its own
+        # parameters, as set_params does for an instantaneous switch
+        self._solver.restart(switch.t, switch.y, switch.yp)
         self.body.load(switch.pose, switch.body)
-        self.params = switch.params
-        self.body.set_params(switch.params)
         try:
             self._ramp(switch.params, target, switch.t, t)
         except (SolverFailure, RuntimeError) as again:
