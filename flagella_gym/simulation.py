@@ -191,8 +191,11 @@ class Simulation:
         return {k: v[0] for k, v in ds_fields.items()}
 
     def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
-        """γ, n⁺, n⁻ at nodes ``index`` (K,), each (K,) (the env's sensors)."""
-        f = self.fields()
+        """γ, n⁺, n⁻ at nodes ``index`` (K,), each (K,) (the env's sensors): read from the
+        state's unknowns, which every body leaves as they are (the full :meth:`fields`, with
+        the shear rate and the lab centreline, cost a tenth of a decoupled env step)."""
+        unpack = getattr(self._model, "unpack", None)   # optional (models.protocol.Model)
+        f = self.fields() if unpack is None else unpack(self._solver.y)
         return {k: f[k][index] for k in ("gamma", "n_plus", "n_minus")}
 
     def statistics(self) -> dict:

@@ -76,8 +76,9 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
     """The failure examined in docs/wellposedness.md (decoupled swimmer at the span maxima, C
     switched from −1.5 to +1.5; its beat is this RD state): 1.4e-3 τ after the restart the
     tip's plus team runs away (detachment rate 1e6 → 1e20 /τ).  Resolving it, the BDF step
-    collapses, and IDA, handed the collapse, fails at h ≈ 4e-18; with stiff decay the
-    compiled BDF passes it alone and the team lands detached."""
+    collapses and the collapse goes to IDA windows (which failed at h ≈ 4e-18 while the RD
+    Jacobian was taken by difference quotients); with stiff decay the compiled BDF passes it
+    alone, and the team lands detached, at the state the resolved passage reaches."""
     from flagella_gym.numerics.solver import SolverFailure
     from flagella_gym.parameters import MotorParams
     from flagella_gym.simulation import Snapshot
@@ -90,8 +91,13 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
         return Simulation.restore(Snapshot("rd", params, options, t0, data["y"], data["yp"],
                                            np.zeros(3)))
 
-    with pytest.raises(SolverFailure):
-        restored(SolverOptions(points=51, stiff_decay=0.0)).advance(t0 + 0.01)
+    resolved = restored(SolverOptions(points=51, stiff_decay=0.0))
+    try:
+        resolved.advance(t0 + 0.01)
+    except SolverFailure:
+        resolved = None
+    else:
+        assert resolved.statistics()["ida_fallbacks"] > 0
     sim = restored(SolverOptions(points=51))
     sim.advance(t0 + 0.01)
     assert sim.statistics()["ida_fallbacks"] == 0
@@ -99,6 +105,10 @@ def test_stiff_decay_passes_a_runaway_collapse_without_ida():
     for n in (f["n_plus"], f["n_minus"]):
         assert np.all(np.isfinite(n)) and n.min() >= 0.0 and n.max() <= 1.0
     assert f["n_plus"][-1] < 1e-6 < f["n_minus"][-1]
+    if resolved is not None:    # passed, not resolved: within 0.2 % of each field
+        g = resolved.fields()
+        for name in ("gamma", "n_plus", "n_minus"):
+            assert np.abs(f[name] - g[name]).max() < 2e-3 * np.abs(g[name]).max(), name
 
 
 def _saved_decoupled_state(name: str):

@@ -1,5 +1,6 @@
 """Jacobian structure: the declared bands and column groups against finite-differenced
-Jacobians, and grouped difference quotients equal to column-by-column ones."""
+Jacobians, grouped difference quotients equal to column-by-column ones, and the RD residual's
+written-out Jacobian against central differences."""
 
 import numpy as np
 import pytest
@@ -77,3 +78,72 @@ def test_grouped_jacobian_equals_the_column_by_column_one(model, state, beating)
     np.testing.assert_array_equal(out["grouped"][0], out["lone"][0])
     np.testing.assert_array_equal(out["grouped"][1], out["lone"][1])
     assert out["grouped"][2] <= (s.lband + s.uband + 1) < out["lone"][2] == 2 * n
+
+
+def _dense(band: np.ndarray, uband: int) -> np.ndarray:
+    """The matrix (n, n) held in the kernel's column band storage (``band[j, uband + i − j]``)."""
+    n, width = band.shape
+    out = np.zeros((n, n))
+    for j in range(n):
+        for b in range(width):
+            if 0 <= j + b - uband < n:
+                out[j + b - uband, j] = band[j, b]
+    return out
+
+
+def _central_differences(model: int, y: np.ndarray, yp: np.ndarray, p: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """dF/dy and dF/dy' (n, n) by central differences, column by column (a step in y'_j
+    also scaled by |F_j|: F_j is linear in y'_j, and a motor row with a detachment rate of
+    1e16/τ would cancel a step scaled by y'_j alone away)."""
+    n = y.size
+    jy, jyp = np.zeros((n, n)), np.zeros((n, n))
+    up, down, r0 = np.empty(n), np.empty(n), np.empty(n)
+    model_residual(model, 0.0, y, yp, r0, p)
+    for j in range(n):
+        for x, out in ((y, jy), (yp, jyp)):
+            size = abs(x[j]) if x is y else max(abs(x[j]), abs(r0[j]))
+            step = 1e-7 * max(size, 1e-3)
+            saved = x[j]
+            x[j] = saved + step
+            model_residual(model, 0.0, y, yp, up, p)
+            x[j] = saved - step
+            model_residual(model, 0.0, y, yp, down, p)
+            x[j] = saved
+            out[:, j] = (up - down) / (2.0 * step)
+    return jy, jyp
+
+
+@pytest.mark.parametrize("state", ["beating", "floored", "no feedback", "paper corner"])
+def test_rd_exact_jacobian_equals_central_differences(state, beating):
+    """The RD residual's written-out Jacobian (used by the BDF kernel instead of difference
+    quotients) equals central differences of the residual, row by row to 1e-6 of the row's
+    largest entry: at a beat, where both teams are below the drag floor's knee (its quadratic
+    branch), without sliding feedback, and at the paper grid's costliest corner (μa = 15000,
+    η = 0.02), with y' off the trajectory so that every term of the γ rows counts."""
+    from flagella_gym.physics import rd
+    if state == "paper corner":
+        sim = Simulation("rd", MotorParams(mu=100.0, mu_a=15000.0, eta=0.02, zeta=1.0),
+                         SolverOptions(points=21))
+        sim.advance(2.0)
+    elif state == "no feedback":
+        sim = Simulation("rd", preset("bull-sperm", feedback=False), SolverOptions(points=12))
+        sim.advance(1.0)
+    else:
+        sim = beating("rd")
+    s = sim.solver
+    y, yp = s.y.copy(), s.yp.copy()
+    rng = np.random.default_rng(3)
+    yp += rng.normal(scale=0.1 * (np.abs(yp).max() + 1.0), size=yp.size)
+    if state == "floored":      # both teams at a few interior nodes far below their rest value
+        for node in (3, 4, 8):
+            y[3 * node + 1:3 * node + 3] = [2e-4, 5e-4]
+        knee = s.params[rd.P_DRAG_KNEE]
+        drag = s.params[rd.P_MU_A] * s.params[rd.P_ZETA] * 7e-4 + s.params[rd.P_LAM]
+        assert 0.0 < drag < knee
+    fy, fyp = np.zeros_like(s.state.fy), np.zeros_like(s.state.fyp)
+    rd.jacobian(0.0, y, yp, s.params, s.uband, fy, fyp)
+    jy, jyp = _central_differences(s.config.model, y, yp, s.params)
+    for exact, numeric in ((_dense(fy, s.uband), jy), (_dense(fyp, s.uband), jyp)):
+        row_scale = np.maximum(np.abs(numeric).max(axis=1, keepdims=True), 1e-300)
+        np.testing.assert_array_less(np.abs(exact - numeric) / row_scale, 1e-6)

@@ -116,3 +116,15 @@ def test_a_registered_toy_model_runs_through_simulation_simulate_and_the_batch(t
     for s, (k, t) in zip(sims, ((0.5, 1.0), (1.5, 2.0))):
         np.testing.assert_allclose(s.fields()["a"], a0 * math.exp(-k * t), rtol=1e-6)
     assert "toy" in models.model_names()
+
+
+@pytest.mark.parametrize("name", ["rd", "decoupled", "chemoeh"])
+def test_sensed_reads_what_the_fields_hold_at_the_sensors(name, beating):
+    """The env's sensors (γ, n± at some nodes), read from the state's unknowns, equal the full
+    fields there bit for bit: no body moves γ or n± into the lab frame."""
+    sim = beating(name)
+    index = np.array([0, 3, 7, 11])
+    fields, sensed = sim.fields(), sim.sensed(index)
+    for key in ("gamma", "n_plus", "n_minus"):
+        np.testing.assert_array_equal(sensed[key], fields[key][index])
+    assert np.ptp(sensed["gamma"]) > 0.01      # a beating shape, not a flat start

@@ -34,7 +34,7 @@ class BandedDAE:
         if physics is not None:
             cls.residual = staticmethod(physics.residual)
             cls.lband, cls.uband = physics.LOWER_BANDWIDTH, physics.UPPER_BANDWIDTH
-            for name in ("pack_params", "algebraic_mask", "motor_mask"):
+            for name in ("pack_params", "algebraic_mask", "motor_mask", "unpack"):
                 setattr(cls, name, staticmethod(getattr(physics, name)))
 
     def structure_params(self, points: int) -> np.ndarray:

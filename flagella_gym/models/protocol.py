@@ -114,6 +114,11 @@ class Model(Protocol):
         params_type: :class:`MotorParams` or a subclass the model needs (e.g. SwimmerParams).
         residual: compiled ``residual(t, y, yp, r, p)``.
         lband, uband: half-bandwidths of ∂F/∂y + c ∂F/∂y'.
+
+    Optional: ``unpack(states)``, the unknowns of states (..., n) by name without derived
+    fields; :meth:`Simulation.sensed <flagella_gym.simulation.Simulation.sensed>` reads the
+    env's sensors from it where a model has it (the package's models do), else from
+    :meth:`fields`.
     """
 
     name: str

@@ -12,8 +12,9 @@ paper's fitted sets run: the Newton convergence test (ss·‖Δ‖ ≤ 0.33 in t
 contraction rate remembered across steps and reset when c changes; ρ > 0.9 diverges), the
 failure handling (cuts by 4 after repeated failures, order 1 after the third, a Jacobian
 re-evaluated at the new step after a convergence failure) and the reuse of a factored matrix
-while c stays within a factor ~1.6.  The two Jacobian halves are kept apart (difference
-quotients over the column groups of :mod:`.sparsity`), so a new c only refactors.  Algebraic
+while c stays within a factor ~1.6.  The two Jacobian halves are kept apart, so a new c only
+refactors: difference quotients over the column groups of :mod:`.sparsity`, or a model's exact
+Jacobian (RD), which is cheap enough to be re-evaluated with every new factorisation.  Algebraic
 unknowns are excluded from the error test, as IDA's ``suppressalg``; with stiff decay
 (``BDFConfig.stiff_kh``), so are, in a try that fails, the bound fractions the step has made
 stiff, and such a try is repeated once from a detached start (see :func:`_step`).
@@ -34,7 +35,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..physics.residuals import model_relaxation, model_residual
+from ..physics.residuals import (model_has_jacobian, model_jacobian, model_relaxation,
+                                 model_residual)
 from .banded import band_factor, band_solve, pivots
 
 __all__ = ["BDFState", "BDFConfig", "MAX_ORDER", "new_state", "advance", "advance_outputs",
@@ -219,6 +221,23 @@ def _jacobian(model, p, t, y, yp, r0, h, scale, uband, plan, fy, fyp, cnt, scrat
                 yw[j] = y[j]
                 ypw[j] = yp[j]
     cnt[C_JAC] += 1
+
+
+@numba.njit(cache=True)
+def _evaluate_jacobian(model, p, t_new, y_init, y_pred, psi, c, scale, uband, plan, fy, fyp,
+                       cnt, yp, r, scratch):
+    """∂F/∂y into fy and ∂F/∂y' into fyp at the corrector's start (t_new, y_init,
+    y' = (y_init − y_pred + ψ)/c): the model's exact Jacobian where it has one
+    (:func:`~flagella_gym.physics.residuals.model_jacobian`), else difference quotients
+    (:func:`_jacobian`).  ``yp``, ``r`` (n,) and ``scratch`` (4, n) are overwritten."""
+    for i in range(y_init.size):
+        yp[i] = (y_init[i] - y_pred[i] + psi[i]) / c
+    if model_jacobian(model, t_new, y_init, yp, p, uband, fy, fyp):
+        cnt[C_JAC] += 1
+        return
+    model_residual(model, t_new, y_init, yp, r, p)
+    cnt[C_RES] += 1
+    _jacobian(model, p, t_new, y_init, yp, r, c, scale, uband, plan, fy, fyp, cnt, scratch)
 
 
 @numba.njit(cache=True)
@@ -430,20 +449,21 @@ def _step(model, p, D, fy, fyp, lu, piv, sc, cnt, atol, rtol, errmask, n_err, no
             sc[S_JAC] = 0.0     # a Jacobian at the guess: the unknowns moved by e^40 in rate
         converged = False
         while not converged:
-            if sc[S_JAC] == 0.0:
-                for i in range(n):
-                    yp[i] = (y_init[i] - y_pred[i] + psi[i]) / c
-                model_residual(model, t_new, y_init, yp, r, p)
-                cnt[C_RES] += 1
-                _jacobian(model, p, t_new, y_init, yp, r, c, scale, uband, plan, fy, fyp, cnt,
-                          work[8:12])
-                sc[S_JAC] = 1.0
-                sc[S_LU_C] = 0.0
-                current_jac = True
             # As IDA: keep the factored matrix while c stays within a factor ~1.6 of the c it
             # was built for, and scale the Newton corrections by 2/(1 + c_lu/c) instead.
             ratio = sc[S_LU_C] / c
-            if ratio < LU_RATIO_MIN or ratio > LU_RATIO_MAX:
+            refactor = ratio < LU_RATIO_MIN or ratio > LU_RATIO_MAX
+            # A model's exact Jacobian costs a fraction of the factorisation it goes into:
+            # it is refreshed with every new matrix.  (At the motors' fronts a stale one
+            # made Newton fail; measured on the paper grid's costliest RD runs, refreshing
+            # takes 25-30 % fewer steps.)  Difference quotients are refreshed as in IDA.
+            if sc[S_JAC] == 0.0 or (refactor and not current_jac and model_has_jacobian(model)):
+                _evaluate_jacobian(model, p, t_new, y_init, y_pred, psi, c, scale, uband, plan,
+                                   fy, fyp, cnt, yp, r, work[8:12])
+                sc[S_JAC] = 1.0
+                current_jac = True
+                refactor = True
+            if refactor:
                 _factor(fy, fyp, c, lband, uband, lu, piv, cnt)
                 sc[S_LU_C] = c
                 sc[S_SS] = 20.0

@@ -22,16 +22,18 @@ Jacobian: ∂F/∂y has half-bandwidths (5, 3) (node i's motor rows see γ_{i±1
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
 from ..parameters import MotorParams
-from .motors import (equilibrium_bound_fraction, motor_rates, motor_rates_array,
-                     motor_relaxation)
+from .motors import (EXPONENT_CAP, equilibrium_bound_fraction, motor_rates,
+                     motor_rates_array, motor_relaxation)
 
 __all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
-           "residual", "relaxation_rates", "node_drive_drag", "shear_rate", "shear_rate_into",
-           "pack_state",
+           "residual", "jacobian", "relaxation_rates", "node_drive_drag", "shear_rate",
+           "shear_rate_into", "pack_state",
            "initial_state", "algebraic_mask", "motor_mask", "unpack"]
 
 #: Per-node unknowns, in storage order.
@@ -154,6 +156,97 @@ def residual(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray, p: np.ndarr
         dp, dm = motor_rates(y[k + 1], y[k + 2], rate, eta, f_star, zeta, feedback)
         r[k + 1] = yp[k + 1] - dp
         r[k + 2] = yp[k + 2] - dm
+
+
+@numba.njit(cache=True, inline="always")
+def floored_drag_slope(drag: float, knee: float, bend: float) -> float:
+    """d(floored_drag)/d(drag) at ``drag`` (see :func:`floored_drag`)."""
+    if drag <= knee:
+        if drag > 0.0:
+            return 1.0 - 2.0 * (knee - drag) * bend
+        if knee > 0.0 or drag == 0.0:
+            return 0.0
+    return 1.0
+
+
+@numba.njit(cache=True, inline="always")
+def _exponent_slopes(shear_rate: float, f_star: float, zeta: float,
+                     feedback: bool) -> tuple[float, float]:
+    """d/dγ_t of the detachment exponents f*(1 ± ζ γ_t) (0 where capped or without
+    feedback; cf. :func:`~flagella_gym.physics.motors.motor_rates`)."""
+    if not feedback:
+        return 0.0, 0.0
+    slope = f_star * zeta
+    return (slope if f_star * (1.0 + zeta * shear_rate) < EXPONENT_CAP else 0.0,
+            -slope if f_star * (1.0 - zeta * shear_rate) < EXPONENT_CAP else 0.0)
+
+
+@numba.njit(cache=True)
+def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
+             fy: np.ndarray, fyp: np.ndarray) -> None:
+    """The exact ∂F/∂y and ∂F/∂y' of :func:`residual` at (t, y, y'), in the BDF kernel's
+    band storage by column, ``fy[j, uband + i − j] = ∂F_i/∂y_j`` (fy (3m, lband + uband + 1),
+    fyp likewise; entries off the residual's structure are left as they are: zero).
+
+    Replaces 7 residual calls of a difference-quotient Jacobian by one pass; differentiates
+    the floored drag and the capped exponents as the residual evaluates them."""
+    eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
+    m = y.shape[0] // NV
+    c = balance_coefficients(p)
+    mu, mu_a, lam, h, knee, bend = c[0], c[1], c[3], c[5], c[6], c[7]
+    inv_h2 = 1.0 / (h * h)
+    detach = 1.0 - eta
+    for i in range(m):
+        k = NV * i
+        npl, nmi = y[k + 1], y[k + 2]
+        # the shear rate V and its derivatives by γ_{i-1}, γ_i, γ_{i+1}, n+_i, n-_i
+        if i == 0:
+            rate = -y[0]
+            dv_prev, dv_self, dv_next, dv_plus, dv_minus = 0.0, -1.0, 0.0, 0.0, 0.0
+            # the base row γ_0' + γ_0 sees γ_0 alone
+            fy[k, uband] = 1.0
+            fy[k + 1, uband - 1] = 0.0
+            fy[k + 2, uband - 2] = 0.0
+            fyp[k, uband] = 1.0
+        else:
+            drive, drag = node_drive_drag(y, i, m, c)
+            rate = drive / drag
+            slope = (floored_drag_slope(mu_a * zeta * (npl + nmi) + lam, knee, bend)
+                     * mu_a * zeta)     # ∂drag/∂n±
+            is_tip = i == m - 1
+            d_prev = 2.0 * inv_h2 if is_tip else inv_h2
+            d_next = 0.0 if is_tip else inv_h2
+            d_self = -2.0 * inv_h2 - mu
+            dv_prev, dv_self, dv_next = d_prev / drag, d_self / drag, d_next / drag
+            dv_plus = (-mu_a - rate * slope) / drag
+            dv_minus = (mu_a - rate * slope) / drag
+            # γ row: drag(n±) γ' − drive(γ, n±)
+            fy[k - NV, uband + NV] = -d_prev
+            fy[k, uband] = -d_self
+            if not is_tip:
+                fy[k + NV, uband - NV] = -d_next
+            fy[k + 1, uband - 1] = slope * yp[k] + mu_a
+            fy[k + 2, uband - 2] = slope * yp[k] - mu_a
+            fyp[k, uband] = drag
+        a_plus = min(f_star * (1.0 + zeta * rate), EXPONENT_CAP) if feedback else f_star
+        a_minus = min(f_star * (1.0 - zeta * rate), EXPONENT_CAP) if feedback else f_star
+        e_plus, e_minus = math.exp(a_plus), math.exp(a_minus)
+        s_plus, s_minus = _exponent_slopes(rate, f_star, zeta, feedback)
+        # motor rows: n±' − η(1 − n±) + (1 − η) n± e^{a±(V)}
+        w_plus = detach * npl * e_plus * s_plus     # ∂F+/∂V
+        w_minus = detach * nmi * e_minus * s_minus  # ∂F-/∂V
+        for row, w in ((k + 1, w_plus), (k + 2, w_minus)):
+            if i > 0:
+                fy[k - NV, uband + row - (k - NV)] = w * dv_prev
+                if i < m - 1:
+                    fy[k + NV, uband + row - (k + NV)] = w * dv_next
+            fy[k, uband + row - k] = w * dv_self
+            fy[k + 1, uband + row - k - 1] = w * dv_plus
+            fy[k + 2, uband + row - k - 2] = w * dv_minus
+        fy[k + 1, uband] += eta + detach * e_plus
+        fy[k + 2, uband] += eta + detach * e_minus
+        fyp[k + 1, uband] = 1.0
+        fyp[k + 2, uband] = 1.0
 
 
 @numba.njit(cache=True)

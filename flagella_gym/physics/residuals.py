@@ -12,7 +12,8 @@ import numpy as np
 
 from . import chemoeh, rd
 
-__all__ = ["RD", "CHEMOEH", "model_residual", "model_relaxation", "model_number"]
+__all__ = ["RD", "CHEMOEH", "model_residual", "model_has_jacobian", "model_jacobian",
+           "model_relaxation", "model_number"]
 
 RD, CHEMOEH = 0, 1
 _NUMBERS = {rd.residual: RD, chemoeh.residual: CHEMOEH}
@@ -26,6 +27,23 @@ def model_residual(model: int, t: float, y: np.ndarray, yp: np.ndarray, r: np.nd
         rd.residual(t, y, yp, r, p)
     else:
         chemoeh.residual(t, y, yp, r, p)
+
+
+@numba.njit(cache=True)
+def model_has_jacobian(model: int) -> bool:
+    """Whether model ``model`` writes out its exact Jacobian (:func:`model_jacobian`)."""
+    return model == RD
+
+
+@numba.njit(cache=True)
+def model_jacobian(model: int, t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray,
+                   uband: int, fy: np.ndarray, fyp: np.ndarray) -> bool:
+    """The exact band Jacobians ∂F/∂y, ∂F/∂y' of model ``model`` into fy, fyp (the BDF
+    kernel's storage), if it has them written out (RD); False if not (chemoEH), and the
+    kernel takes difference quotients."""
+    if model == RD:
+        rd.jacobian(t, y, yp, p, uband, fy, fyp)
+    return model_has_jacobian(model)
 
 
 @numba.njit(cache=True)
