@@ -13,7 +13,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["equilibrium_bound_fraction", "motor_rates", "motor_relaxation", "EXPONENT_CAP"]
+__all__ = ["equilibrium_bound_fraction", "motor_rates", "motor_relaxation",
+           "motor_shear_slopes", "EXPONENT_CAP"]
 
 #: Largest exponent evaluated in the detachment rate.  Newton iterates far from the solution
 #: can carry absurd shear rates; capping keeps the residual finite so the solver just cuts its step.
@@ -55,6 +56,23 @@ def motor_relaxation(shear_rate: float, eta: float, f_star: float, zeta: float,
     a_plus, a_minus = _exponents(shear_rate, f_star, zeta, feedback)
     detach = 1.0 - eta
     return eta + detach * math.exp(a_plus), eta + detach * math.exp(a_minus)
+
+
+@numba.njit(cache=True, inline="always")
+def motor_shear_slopes(n_plus: float, n_minus: float, shear_rate: float, eta: float,
+                       f_star: float, zeta: float, feedback: bool) -> tuple[float, float]:
+    """−∂ṅ±/∂γ_t per τ: the detachment terms' change with the shear rate,
+    (1 − η) n± e^{a±} da±/dγ_t with da±/dγ_t = ±f*ζ (0 where the exponent is capped, and
+    without sliding feedback), exponents as in :func:`motor_rates`."""
+    if not feedback:
+        return 0.0, 0.0
+    a_plus, a_minus = _exponents(shear_rate, f_star, zeta, feedback)
+    slope = f_star * zeta
+    detach = 1.0 - eta
+    s_plus = slope if f_star * (1.0 + zeta * shear_rate) < EXPONENT_CAP else 0.0
+    s_minus = -slope if f_star * (1.0 - zeta * shear_rate) < EXPONENT_CAP else 0.0
+    return (detach * n_plus * math.exp(a_plus) * s_plus,
+            detach * n_minus * math.exp(a_minus) * s_minus)
 
 
 def motor_rates_array(n_plus: np.ndarray, n_minus: np.ndarray, shear_rate: np.ndarray,

@@ -22,14 +22,12 @@ Jacobian: ∂F/∂y has half-bandwidths (5, 3) (node i's motor rows see γ_{i±1
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from ..parameters import MotorParams
-from .motors import (EXPONENT_CAP, equilibrium_bound_fraction, motor_rates,
-                     motor_rates_array, motor_relaxation)
+from .motors import (equilibrium_bound_fraction, motor_rates, motor_rates_array,
+                     motor_relaxation, motor_shear_slopes)
 
 __all__ = ["FIELDS", "NV", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH", "pack_params",
            "residual", "jacobian", "relaxation_rates", "node_drive_drag", "shear_rate",
@@ -169,18 +167,6 @@ def floored_drag_slope(drag: float, knee: float, bend: float) -> float:
     return 1.0
 
 
-@numba.njit(cache=True, inline="always")
-def _exponent_slopes(shear_rate: float, f_star: float, zeta: float,
-                     feedback: bool) -> tuple[float, float]:
-    """d/dγ_t of the detachment exponents f*(1 ± ζ γ_t) (0 where capped or without
-    feedback; cf. :func:`~flagella_gym.physics.motors.motor_rates`)."""
-    if not feedback:
-        return 0.0, 0.0
-    slope = f_star * zeta
-    return (slope if f_star * (1.0 + zeta * shear_rate) < EXPONENT_CAP else 0.0,
-            -slope if f_star * (1.0 - zeta * shear_rate) < EXPONENT_CAP else 0.0)
-
-
 @numba.njit(cache=True)
 def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
              fy: np.ndarray, fyp: np.ndarray) -> None:
@@ -195,7 +181,6 @@ def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
     c = balance_coefficients(p)
     mu, mu_a, lam, h, knee, bend = c[0], c[1], c[3], c[5], c[6], c[7]
     inv_h2 = 1.0 / (h * h)
-    detach = 1.0 - eta
     for i in range(m):
         k = NV * i
         npl, nmi = y[k + 1], y[k + 2]
@@ -228,13 +213,9 @@ def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
             fy[k + 1, uband - 1] = slope * yp[k] + mu_a
             fy[k + 2, uband - 2] = slope * yp[k] - mu_a
             fyp[k, uband] = drag
-        a_plus = min(f_star * (1.0 + zeta * rate), EXPONENT_CAP) if feedback else f_star
-        a_minus = min(f_star * (1.0 - zeta * rate), EXPONENT_CAP) if feedback else f_star
-        e_plus, e_minus = math.exp(a_plus), math.exp(a_minus)
-        s_plus, s_minus = _exponent_slopes(rate, f_star, zeta, feedback)
-        # motor rows: n±' − η(1 − n±) + (1 − η) n± e^{a±(V)}
-        w_plus = detach * npl * e_plus * s_plus     # ∂F+/∂V
-        w_minus = detach * nmi * e_minus * s_minus  # ∂F-/∂V
+        # motor rows: n±' − η(1 − n±) + (1 − η) n± e^{a±(V)}; ∂F±/∂V, ∂F±/∂n± at fixed V
+        w_plus, w_minus = motor_shear_slopes(npl, nmi, rate, eta, f_star, zeta, feedback)
+        relax_plus, relax_minus = motor_relaxation(rate, eta, f_star, zeta, feedback)
         for row, w in ((k + 1, w_plus), (k + 2, w_minus)):
             if i > 0:
                 fy[k - NV, uband + row - (k - NV)] = w * dv_prev
@@ -243,8 +224,8 @@ def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
             fy[k, uband + row - k] = w * dv_self
             fy[k + 1, uband + row - k - 1] = w * dv_plus
             fy[k + 2, uband + row - k - 2] = w * dv_minus
-        fy[k + 1, uband] += eta + detach * e_plus
-        fy[k + 2, uband] += eta + detach * e_minus
+        fy[k + 1, uband] += relax_plus
+        fy[k + 2, uband] += relax_minus
         fyp[k + 1, uband] = 1.0
         fyp[k + 2, uband] = 1.0
 
