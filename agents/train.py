@@ -1,9 +1,9 @@
-"""Reproduce the shipped chemotaxis policy (PPO, decoupled model, 2 workers, < 1 h here).
+"""Train a policy from a recipe (default: the shipped policy's, ``agents/chemotaxis-ppo.yml``).
 
-    .venv/bin/python agents/train.py [--out runs/chemotaxis-ppo] [other `flagella-gym train` options]
+    .venv/bin/python agents/train.py [--config agents/<recipe>.yml] [--out runs/<name>] [other `flagella-gym train` options]
 
-Then copy ``runs/chemotaxis-ppo/{model.zip,config.json}`` to
-``flagella_gym/agents/policies/chemotaxis-ppo/`` to ship it.  Interrupted runs resume.
+The same as ``flagella-gym train``: the run folder gets ``config.json``, checkpoints, a CSV
+log and ``model.zip``; an interrupted run resumes.
 """
 
 import sys

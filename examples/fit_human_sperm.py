@@ -15,9 +15,9 @@ import os
 
 import numpy as np
 
-from flagella_gym.analysis.fitting import fit
+from flagella_gym.fitting.sweep_fit import fit
 from flagella_gym.analysis.waveforms import load_mode
-from flagella_gym.plotting import plot_fit
+from flagella_gym.figures.fits import plot_fit
 from flagella_gym.sweeps import SweepSpec, SweepStore, run_sweep
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -7,9 +7,10 @@ drivers and results (``flagella_gym.simulation``), analysis and fitting
 sweeps on Dask (``flagella_gym.sweeps``), the command line (``flagella_gym.cli``).
 """
 
-from . import _numba_cache
+from . import _moved, _numba_cache
 
 _numba_cache.configure()  # before any compiled function is defined (see the module)
+_moved.install()          # modules that moved stay importable under their old paths
 
 from gymnasium.envs.registration import register as _register  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Numba's on-disk cache, keyed by a hash of the package's own sources.
 
 numba invalidates a cached function when its own file changes, but not when a compiled function
-it calls from another module changes: after an upgrade or an edit of ``physics/rd.py`` the
+it calls from another module changes: after an upgrade or an edit of ``physics/rd_dae.py`` the
 cached BDF kernel would keep running the old residual.  A cache directory named after a hash
 of every source file of the package makes any change start a fresh cache (and works when the
 installed package directory is read-only).  A user's own ``NUMBA_CACHE_DIR`` is respected.

@@ -1,5 +1,5 @@
 """Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
-evaluate | bench | phase-tables | wellposedness``.
+evaluate | bench | phase-tables | wellposedness | parameters``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -100,8 +100,8 @@ def _model_params(args: argparse.Namespace):
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .analysis import summarize
     from .analysis.swimming import swimming_measures
-    from .plotting import plot_result
-    from .results import save
+    from .figures.beats import plot_result
+    from .simulation.results import save
     from .simulation import SolverOptions, simulate
     params = _model_params(args)
     options = SolverOptions(**_declared_values(args, SolverOptions))
@@ -123,6 +123,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if ds.attrs["status"] == "completed" else 1
 
 
+def _cmd_parameters(args: argparse.Namespace) -> int:
+    from .simulation.options import parameter_documentation
+    print(parameter_documentation(), end="")
+    return 0
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
     import shutil
     import subprocess
@@ -142,11 +148,23 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return subprocess.call([viewer, args.file])
 
 
+def _bench_done(name: str, report: dict, args: argparse.Namespace) -> int:
+    """Save ``report`` if ``--save`` was given (:mod:`.bench.report`), then print it."""
+    if getattr(args, "save", None):
+        from .bench.report import save_result
+        save_result(name, report, args.save, argv=args.argv)
+    _emit(report)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench.rd import run_rd_bench
     log = (lambda *_: None) if args.json else print
     report = run_rd_bench(sample=args.sample, seed=args.seed, t_end=args.t_end,
                           baseline_budget_s=args.baseline_budget, log=log)
+    if getattr(args, "save", None):
+        from .bench.report import save_result
+        save_result("rd", report, args.save, argv=args.argv)
     if not args.json:
         report = {k: v for k, v in report.items() if k != "grid_sample"} | {
             "grid_sample": {k: v for k, v in report["grid_sample"].items() if k != "runs"}}
@@ -154,21 +172,27 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_report(args: argparse.Namespace) -> int:
+    from .bench.report import write_page
+    _emit(write_page(args.out, args.results))
+    return 0
+
+
 def _cmd_bench_swimmer(args: argparse.Namespace) -> int:
     from .bench.swimmer import run_swimmer_bench
-    _emit(run_swimmer_bench(t_end=args.t_end, log=(lambda *_: None) if args.json else print))
-    return 0
+    return _bench_done("swimmer", run_swimmer_bench(
+        t_end=args.t_end, log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_bench_env(args: argparse.Namespace) -> int:
     from .bench.env import run_env_bench
-    _emit(run_env_bench(steps=args.steps, log=(lambda *_: None) if args.json else print))
-    return 0
+    return _bench_done("env", run_env_bench(
+        steps=args.steps, log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from .plotting import plot_result
-    from .results import load
+    from .figures.beats import plot_result
+    from .simulation.results import load
     plot_result(load(args.result), args.out)
     _emit({"plot": os.path.abspath(args.out)})
     return 0
@@ -198,8 +222,7 @@ def _cmd_bench_sweep(args: argparse.Namespace) -> int:
     report = run_sweep_bench(sample=sample, seed=args.seed, log=log)
     if args.early_stop:
         report["early_stop"] = early_stop_effect(sample=args.early_stop, log=log)
-    _emit(report)
-    return 0
+    return _bench_done("sweep", report, args)
 
 
 def _fit_inputs(args: argparse.Namespace) -> tuple[list[str], list[str] | None]:
@@ -216,7 +239,7 @@ def _fit_inputs(args: argparse.Namespace) -> tuple[list[str], list[str] | None]:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from .analysis.batch_fit import batch_summary, fit_cells, write_csv
+    from .fitting.cells import batch_summary, fit_cells, write_csv
     files, stores = _fit_inputs(args)
     log = (lambda *_: None) if args.json else print
     cells = fit_cells(files, args.model, stores, refine_fit=args.refine,
@@ -227,14 +250,14 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         summary["csv"] = write_csv([c.summary for c in cells], args.csv)
     if args.plot:
         if len(cells) == 1 and args.model == "rd":
-            from .plotting import plot_fit
+            from .figures.fits import plot_fit
             c = cells[0]
             title = ", ".join(f"{k} = {c.summary[k]:.4g}" for k in ("mu", "mu_a", "eta", "zeta"))
             plot_fit(c.data_mode, c.s, c.fit_mode, args.plot,
                      title=f"{title}; R² = {c.summary['r2']:.3f}")
             summary["plot"] = os.path.abspath(args.plot)
         else:
-            from .analysis.fit_figures import plot_cells
+            from .figures.fits import plot_cells
             summary["plot"] = plot_cells(cells, args.plot, title=f"{args.model} fits")
     if not args.json and len(cells) > 1:
         mean, sd = summary["mean"], summary["sd"]
@@ -247,7 +270,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     import time
-    from .analysis.batch_fit import comparison_table, compare_models, format_comparison, write_csv
+    from .fitting.cells import comparison_table, compare_models, format_comparison, write_csv
     files, stores = _fit_inputs(args)
     start = time.perf_counter()
     fits = compare_models(files, stores, refine_fit=args.refine,
@@ -258,7 +281,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.csv:
         table["csv"] = write_csv(table["cells"], args.csv)
     if args.plot:
-        from .analysis.fit_figures import plot_comparison
+        from .figures.fits import plot_comparison
         table["plot"] = plot_comparison(fits, args.plot, title="RD vs linear response models")
     table["wall_time_s"] = time.perf_counter() - start
     if not args.json:
@@ -270,8 +293,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     import dataclasses
     import time
+    from .agents.recipes import load_recipe
     from .agents.training import SHIPPED_CONFIG, TrainConfig, train
-    base = SHIPPED_CONFIG if args.config == "shipped" else TrainConfig()
+    base = {"shipped": SHIPPED_CONFIG, "default": TrainConfig()}.get(args.config)
+    if base is None:
+        base = load_recipe(args.config)
     env_kwargs = dict(base.env_kwargs)
     if args.model:
         env_kwargs["model"] = args.model
@@ -312,10 +338,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}")
         print(format_table(table))
     if args.plot:
-        from .agents.plots import plot_evaluation
+        from .figures.policy_comparison import plot_evaluation
         plot_evaluation(results, args.plot, title=f"{args.model}, {args.episodes} seeds")
-    _emit(table)
-    return 0
+    return _bench_done(f"evaluate-{args.model}", table, args)
 
 
 def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> None:
@@ -338,9 +363,9 @@ def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> N
     p.add_argument("--plot", help="write data vs fit modes (and parameters) to this PNG")
 
 
-# -- phase rung (issue 16): table building and its benchmarks -----------------------------
+# -- the phase rung: table building and its benchmarks ------------------------------------
 def _cmd_phase_tables(args: argparse.Namespace) -> int:
-    from .phase.tables import DEFAULT_TABLE, TableSpec, build_tables
+    from .phase import DEFAULT_TABLE, TableSpec, build_tables
     visc = None if args.viscosity_model == "none" else args.viscosity_model
     spec = TableSpec(model=args.model, points=args.points, activity_span=args.activity_span,
                      viscosity_span=args.viscosity_span, max_curvature=args.max_curvature,
@@ -355,24 +380,24 @@ def _cmd_phase_tables(args: argparse.Namespace) -> int:
 
 def _cmd_bench_fidelity(args: argparse.Namespace) -> int:
     from .bench.fidelity import run_fidelity_bench
-    _emit(run_fidelity_bench(sequences=args.sequences, hold=args.hold, duration=args.duration,
-                             chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
-                             self_delay=args.self_delay,
-                             log=(lambda *_: None) if args.json else print))
-    return 0
+    return _bench_done("fidelity", run_fidelity_bench(
+        sequences=args.sequences, hold=args.hold, duration=args.duration,
+        chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
+        self_delay=args.self_delay, log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_bench_phase(args: argparse.Namespace) -> int:
     from .bench.fidelity import run_phase_speed_bench
-    _emit(run_phase_speed_bench(swimmers=args.swimmers, dt=args.dt, table=args.table,
-                                log=(lambda *_: None) if args.json else print))
-    return 0
+    return _bench_done("phase", run_phase_speed_bench(
+        swimmers=args.swimmers, dt=args.dt, table=args.table,
+        log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_wellposedness(args: argparse.Namespace) -> int:
     import json as _json
 
-    from .analysis.wellposedness import build_map, plot_map
+    from .bench.wellposedness import build_map
+    from .figures.wellposedness_map import plot_map
     data = build_map(args.store, models=tuple(args.models), workers=args.workers,
                      log=(lambda *_: None) if args.json else print)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
@@ -403,7 +428,7 @@ def _add_wellposedness_parser(sub) -> None:
 
 def _add_phase_parsers(sub, bench_kinds) -> None:
     """``phase-tables`` and ``bench fidelity`` / ``bench phase`` (kept apart from the rest)."""
-    from .phase.tables import default_spec
+    from .phase.table_spec import default_spec
     d = default_spec()   # the defaults build the shipped table
     pt = sub.add_parser("phase-tables", help="build the phase model's limit-cycle tables "
                         "(Dask, resumable per grid point)")
@@ -428,6 +453,7 @@ def _add_phase_parsers(sub, bench_kinds) -> None:
     bf = bench_kinds.add_parser("fidelity", help="phase model vs the decoupled (and chemoEH) "
                                 "model: constant controls off the grid, random sequences")
     bf.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(bf)
     bf.add_argument("--sequences", type=int, default=20, help="random control sequences")
     bf.add_argument("--hold", type=float, default=2.0, help="τ each control is held")
     bf.add_argument("--duration", type=float, default=100.0, help="τ per sequence")
@@ -441,10 +467,17 @@ def _add_phase_parsers(sub, bench_kinds) -> None:
     bp = bench_kinds.add_parser("phase", help="phase model steps/s at N = 1 and N swimmers vs "
                                 "the decoupled model")
     bp.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(bp)
     bp.add_argument("--swimmers", type=int, default=1024)
     bp.add_argument("--dt", type=float, default=0.5, help="τ per step (control interval)")
     bp.add_argument("--table", help="table file (default: the shipped table)")
     bp.set_defaults(func=_cmd_bench_phase)
+
+
+def _add_save(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--save", nargs="?", const=os.path.join("docs", "benchmarks"), metavar="DIR",
+                   help="also save the JSON report, with the commit, date and machine, for "
+                        "`bench report` (default folder docs/benchmarks)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -465,6 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench_kinds = bench.add_subparsers(dest="kind", required=True)
     brd = bench_kinds.add_parser("rd", help="RD solver (BDF and IDA) vs the notebook formulation")
     brd.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(brd)
     brd.add_argument("--sample", type=int, default=10, help="paper-grid runs to sample")
     brd.add_argument("--seed", type=int, default=0)
     brd.add_argument("--t-end", type=float, default=100.0)
@@ -473,15 +507,18 @@ def build_parser() -> argparse.ArgumentParser:
     brd.set_defaults(func=_cmd_bench)
     bsw = bench_kinds.add_parser("swimmer", help="chemoEH, decoupled and RD cost of one run")
     bsw.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(bsw)
     bsw.add_argument("--t-end", type=float, default=60.0)
     bsw.set_defaults(func=_cmd_bench_swimmer)
     benv = bench_kinds.add_parser("env", help="env steps/s and overhead over the raw solver")
     benv.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(benv)
     benv.add_argument("--steps", type=int, default=100)
     benv.set_defaults(func=_cmd_bench_env)
 
     bsweep = bench_kinds.add_parser("sweep", help="paper-grid sample on Dask, 1 and 2 workers")
     bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_save(bsweep)
     bsweep.add_argument("--sample", type=int, default=None,
                         help="paper-grid runs per measurement (default 48: in a smaller sample "
                              "one run can be half the work, which caps the 2-worker speedup)")
@@ -490,6 +527,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also measure the opt-in early stop on RUNS other grid runs "
                         "(cost ratio, R² of the modes against 100 τ; key early_stop)")
     bsweep.set_defaults(func=_cmd_bench_sweep)
+
+    brep = bench_kinds.add_parser("report", help="write the benchmarks page from the results "
+                                  "the benches saved with --save")
+    brep.add_argument("--out", default=os.path.join("docs", "benchmarks.md"),
+                      help="the page to write (default docs/benchmarks.md)")
+    brep.add_argument("--results", default=os.path.join("docs", "benchmarks"),
+                      help="folder of saved results (default docs/benchmarks)")
+    brep.set_defaults(func=_cmd_bench_report)
 
     sweep = sub.add_parser("sweep", help="a parameter grid on Dask, resumable")
     sweep.add_argument("spec", help="TOML spec, or a preset: paper-mu10, paper-mu100")
@@ -506,6 +551,10 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="netCDF file written by simulate --out")
     plot.add_argument("--out", required=True, help="PNG to write")
     plot.set_defaults(func=_cmd_plot)
+
+    params = sub.add_parser("parameters", help="every declared parameter: meaning, unit, valid "
+                            "range, default (Markdown; docs/parameters.md is its output)")
+    params.set_defaults(func=_cmd_parameters)
 
     view = sub.add_parser("view", help="open a .rrd recording in the rerun viewer")
     view.add_argument("file", help=".rrd file written by simulate --rerun, demo or RecordEpisode")
@@ -526,8 +575,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     tr = sub.add_parser("train", help="train an SB3 agent (PPO by default) on Chemotaxis-v0")
     tr.add_argument("--out", default="runs/chemotaxis-ppo", help="run folder (resumes if present)")
-    tr.add_argument("--config", choices=("shipped", "default"), default="shipped",
-                    help="start from the shipped policy's configuration (default)")
+    tr.add_argument("--config", default="shipped", metavar="RECIPE",
+                    help="a recipe file in rl-zoo3's layout (agents/*.yml), or 'shipped' (the "
+                         "shipped policy's recipe, agents/chemotaxis-ppo.yml; default) or "
+                         "'default' (agents/chemotaxis-decoupled-ppo.yml); the options below "
+                         "override it")
     tr.add_argument("--model", choices=("phase", "decoupled", "chemoeh"),
                     help="swimmer model (the rung trained on)")
     tr.add_argument("--algorithm", choices=("ppo", "sac"))
@@ -550,6 +602,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ev.add_argument("--plot", help="write a PNG of the comparison")
     ev.add_argument("--json", action="store_true", help="print only the JSON table")
+    _add_save(ev)
     ev.set_defaults(func=_cmd_evaluate)
 
     demo = sub.add_parser("demo", help="the main job: a recorded, drawn chemotaxis episode")
@@ -565,6 +618,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flagella-gym`` console script."""
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)   # what a saved result says it ran
     try:
         return args.func(args)
     except ValueError as exc:  # bad input: say which parameter or file and why, no traceback

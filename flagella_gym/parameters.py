@@ -20,10 +20,13 @@ import dataclasses
 import math
 import numbers
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
-__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset", "check_range", "Range",
-           "declared", "parameter", "parameter_table", "validate", "valid_values"]
+import numpy as np
+
+__all__ = ["MotorParams", "SwimmerParams", "PRESETS", "preset", "default_swimmer_params",
+           "physical_controls", "check_range", "Range", "declared", "parameter",
+           "parameter_table", "documentation", "validate", "valid_values"]
 
 
 def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
@@ -225,23 +228,50 @@ def preset(name: str, *, swimmer: bool = False, **changes: Any) -> MotorParams:
     return cls(**{**PRESETS[name], **changes})
 
 
-def documentation() -> str:
-    """The parameter tables of ``docs/parameters.md`` (regenerate it with the command in
-    :data:`REGENERATE_DOCS`)."""
-    from .simulation import SolverOptions
-    motor_names = [f.name for f in declared(MotorParams)]
-    swimmer = "\n".join(line for line in parameter_table(SwimmerParams).splitlines()
-                        if not any(line.startswith(f"| `{n}` ") for n in motor_names))
+def default_swimmer_params() -> SwimmerParams:
+    """The swimmer every env, phase table and well-posedness map starts from by default: the
+    bull-sperm set at Sp = 1 (inside the paper's decoupling region)."""
+    return preset("bull-sperm", sp=1.0)
+
+
+def physical_controls(actions: np.ndarray, names: tuple[str, ...], params: SwimmerParams,
+                      activity_span: float, viscosity_span: float,
+                      max_curvature: float) -> np.ndarray:
+    """The envs' action map, one row per swimmer: actions (N, k) in [-1, 1] named ``names``
+    (from ``activity``, ``viscosity``, ``asymmetry``) → physical controls (N, 3) = (μa, Sp, C):
+    μa = μa_base · activity_span^a, Sp = Sp_base · viscosity_span^a, C = max_curvature · a;
+    an action not in ``names`` holds its base value (``params``)."""
+    actions = np.asarray(actions, float)
+    n = actions.shape[0]
+    out = np.empty((n, 3))
+    out[:, 0], out[:, 1], out[:, 2] = params.mu_a, params.sp, params.curvature
+    for j, name in enumerate(names):
+        if name == "activity":
+            out[:, 0] = params.mu_a * np.power(activity_span, actions[:, j])
+        elif name == "viscosity":
+            out[:, 1] = params.sp * np.power(viscosity_span, actions[:, j])
+        elif name == "asymmetry":
+            out[:, 2] = max_curvature * actions[:, j]
+        else:
+            raise ValueError(f"names must be from ('activity', 'viscosity', 'asymmetry'), "
+                             f"got {name!r}")
+    return out
+
+
+def documentation(classes: Sequence[type], command: str) -> str:
+    """The Markdown page of the declared parameters of ``classes`` (``docs/parameters.md``),
+    saying which ``command`` regenerates it; a class that extends an earlier one in
+    ``classes`` lists only the fields it adds."""
+    sections = []
+    for i, cls in enumerate(classes):
+        bases = [b for b in classes[:i] if issubclass(cls, b)]
+        inherited = {f.name for b in bases for f in declared(b)}
+        table = "\n".join(line for line in parameter_table(cls).splitlines()
+                          if not any(line.startswith(f"| `{n}` ") for n in inherited))
+        extends = f" (adds to `{bases[-1].__name__}`)" if bases else ""
+        sections += [f"## `{cls.__name__}`{extends}", table]
+    modules = ", ".join(f"`{m}`" for m in dict.fromkeys(cls.__module__ for cls in classes))
     return "\n\n".join([
-        "# Parameters\n\nGenerated from the declarations in `flagella_gym/parameters.py` and "
-        f"`flagella_gym/simulation.py` (`{REGENERATE_DOCS}`); the same declarations validate "
-        "the values and make the command line's flags. Units: lengths in L (flagellum length), "
-        "time in τ; see `docs/model.md`.",
-        "## `MotorParams` (the RD model)", parameter_table(MotorParams),
-        "## `SwimmerParams` (adds to `MotorParams`)", swimmer,
-        "## `SolverOptions`", parameter_table(SolverOptions)]) + "\n"
-
-
-#: The shell command that rewrites docs/parameters.md from the declarations.
-REGENERATE_DOCS = ('python -c "from flagella_gym.parameters import documentation; '
-                   'print(documentation(), end=\'\')" > docs/parameters.md')
+        f"# Parameters\n\nGenerated from the declarations in {modules} (`{command}`); the "
+        "same declarations validate the values and make the command line's flags. Units: "
+        "lengths in L (flagellum length), time in τ; see `docs/model.md`.", *sections]) + "\n"

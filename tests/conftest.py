@@ -1,16 +1,23 @@
-"""Shared fixtures: simulations used by several tests are run once per session."""
+"""Shared fixtures: simulations and tables used by several test modules are made once per
+session (and only when a test asks for them); saved solver states are read by one loader."""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from flagella_gym.parameters import preset  # noqa: E402
-from flagella_gym.simulation import simulate_rd  # noqa: E402
+from flagella_gym.parameters import SwimmerParams, preset  # noqa: E402
+from flagella_gym.phase import (REFERENCE, PhaseTables, TableSpec, assemble,  # noqa: E402
+                                build_point)
+from flagella_gym.simulation import Snapshot, SolverOptions, simulate_rd  # noqa: E402
+
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(autouse=True)
@@ -29,7 +36,6 @@ def fitted_runs():
 @pytest.fixture(scope="session")
 def bull_swimmers():
     """Bull-sperm set at Sp = 1, 60 τ: chemoEH and decoupled, C = 0 and C = 0.2, and RD."""
-    from flagella_gym.parameters import SwimmerParams
     from flagella_gym.simulation import simulate
     runs = {"rd": simulate("rd", preset("bull-sperm"), 60.0)}
     for model in ("chemoeh", "decoupled"):
@@ -45,8 +51,7 @@ def beating():
     the swimmers), advanced 3 τ from the paper's start -- a beating state with every coupling
     active."""
     from flagella_gym.models import get_model
-    from flagella_gym.parameters import SwimmerParams
-    from flagella_gym.simulation import Simulation, SolverOptions
+    from flagella_gym.simulation import Simulation
 
     def make(model: str, points: int = 12) -> Simulation:
         swims = issubclass(get_model(model).params_type, SwimmerParams)
@@ -54,3 +59,54 @@ def beating():
         sim.advance(3.0)
         return sim
     return make
+
+
+@pytest.fixture(scope="session")
+def saved_chemoeh_switch():
+    """saved_chemoeh_switch(name): (the state before the switch as a 51-node chemoEH snapshot,
+    the parameters after it) of ``tests/data/NAME.npz`` (keys t, y, yp, pose, before_*,
+    after_*): switches of the maxima stress case, saved where the solver once failed."""
+    def load(name: str) -> tuple[Snapshot, SwimmerParams]:
+        data = np.load(DATA / f"{name}.npz")
+
+        def params(prefix: str) -> SwimmerParams:
+            return SwimmerParams(**{k[len(prefix):]: data[k].item() for k in data.files
+                                    if k.startswith(prefix)})
+        snap = Snapshot("chemoeh", params("before_"), SolverOptions(points=51),
+                        float(data["t"]), data["y"], data["yp"], data["pose"])
+        return snap, params("after_")
+    return load
+
+
+#: the small phase table of the phase tests: 3 × 3 at 31 nodes
+SMALL_TABLE = dict(points=31, n_activity=3, n_asymmetry=3, phases=64, settle=60.0)
+#: a one-cycle-per-slice viscosity table: the base (a, c) = (0, 0) at v = -1, 0, 1, the v ≠ 0
+#: slices from chemoEH (31 nodes; 4 chemoEH cycles incl. the reference and base cycles)
+VISCOSITY_TABLE = dict(points=31, n_activity=1, n_asymmetry=1, n_viscosity=3, phases=64,
+                       settle=60.0, viscosity_model="chemoeh")
+
+
+@pytest.fixture(scope="session")
+def small_tables(tmp_path_factory) -> PhaseTables:
+    """The :data:`SMALL_TABLE` table, built point by point in the session's cycle cache."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+        spec = TableSpec(**SMALL_TABLE)
+        points = {}
+        for i, a in enumerate(spec.axes()[0]):
+            for j, c in enumerate(spec.axes()[1]):
+                points[i, j, 0] = build_point(spec, a, c, 0.0)
+        return assemble(spec, points)
+
+
+@pytest.fixture(scope="session")
+def viscosity_tables(tmp_path_factory) -> PhaseTables:
+    """The :data:`VISCOSITY_TABLE` table, built point by point in the session's cycle cache."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+        spec = TableSpec(**VISCOSITY_TABLE)
+        points = {(0, 0, k): build_point(spec, 0.0, 0.0, v)
+                  for k, v in enumerate(spec.axes()[2])}
+        points[0, 0, REFERENCE] = build_point(spec, 0.0, 0.0, 0.0, model="chemoeh",
+                                              switches=False)
+        return assemble(spec, points)

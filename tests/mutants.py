@@ -107,19 +107,19 @@ def decoupling_without_mu():
 
 
 def rotational_head_drag_doubled():
-    from flagella_gym.physics import hydro, decoupled
+    from flagella_gym.physics import hydro, rigid_body
     orig = hydro.head_drag
     def head_drag(p):
         d = orig(p)
         return hydro.HeadDrag(d.tangential, d.normal, 2 * d.rotational)
     hydro.head_drag = head_drag
-    decoupled.head_drag = head_drag
+    rigid_body.head_drag = head_drag
 
 
 def euler_pose():
     from flagella_gym.models import bodies
-    from flagella_gym.physics import decoupled
-    orig = decoupled.pose_step
+    from flagella_gym.physics import rigid_body
+    orig = rigid_body.pose_step
 
     def pose_step(pose, before, after, dt):
         return orig(pose, before, before, dt)
@@ -128,7 +128,7 @@ def euler_pose():
 
 def no_cache():
     import tempfile, pathlib
-    from flagella_gym.envs import limit_cycle as lc
+    from flagella_gym.simulation import limit_cycle as lc
     lc.cache_dir = lambda: pathlib.Path(tempfile.mkdtemp())
 
 
@@ -169,7 +169,7 @@ def gaussian_width_distance():
 
 
 def refinement_stands_still():
-    from flagella_gym.analysis import fitting
+    from flagella_gym.fitting import sweep_fit as fitting
 
     def refine(data, start, run, max_evaluations=30, log=lambda *_: None):
         best = {k: start[k] for k in ("mu", "mu_a", "eta", "zeta")}

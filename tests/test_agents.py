@@ -1,6 +1,8 @@
 """Agents: scripted controllers, SB3 training (save, load, resume), evaluation."""
 
+import inspect
 import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -166,3 +168,55 @@ def test_shipped_policy_was_trained_from_scratch_and_reaches_the_source_on_phase
     policy, scripted = (summarize_outcomes(results[k]) for k in ("shipped", "scripted"))
     assert policy["success_rate"] >= 0.95 > scripted["success_rate"]
     assert policy["mean_time"] < 175.0   # the behaviour-cloned predecessor's time to source
+
+
+ROOT = Path(__file__).parents[1]
+
+
+def test_the_recipes_are_rl_zoo3_files_of_the_configs_they_describe():
+    """agents/*.yml: the env id's block is rl-zoo3's (n_timesteps, n_envs, policy,
+    env_kwargs and PPO's own arguments), the flagella-gym block the rest; the shipped recipe
+    is the shipped policy's config.json, the default one TrainConfig()."""
+    import yaml
+
+    from flagella_gym.agents.recipes import OWN_KEYS, RECIPE_BLOCK, load_recipe
+    from flagella_gym.agents.training import SHIPPED_CONFIG, SHIPPED_POLICY, policy_config
+    shipped = load_recipe(str(ROOT / "agents" / "chemotaxis-ppo.yml"))
+    assert shipped == SHIPPED_CONFIG == policy_config(SHIPPED_POLICY)
+    assert load_recipe(str(ROOT / "agents" / "chemotaxis-decoupled-ppo.yml")) == TrainConfig()
+    from stable_baselines3 import PPO
+    ppo_arguments = set(inspect.signature(PPO).parameters)
+    for path in sorted((ROOT / "agents").glob("*.yml")):
+        data = yaml.safe_load(path.read_text())
+        assert set(data[RECIPE_BLOCK]) <= set(OWN_KEYS), path.name
+        (env_id, block), = ((k, v) for k, v in data.items() if k != RECIPE_BLOCK)
+        assert env_id in gym.registry
+        rest = set(block) - {"n_timesteps", "n_envs", "policy", "env_kwargs"}
+        assert rest <= ppo_arguments, (path.name, rest - ppo_arguments)
+
+
+def test_train_reads_a_recipe_file(tmp_path, capsys):
+    """`flagella-gym train --config FILE --out DIR` trains that recipe; options override it;
+    a recipe with a key nobody reads is refused, naming it."""
+    import dataclasses
+
+    from flagella_gym.agents.recipes import recipe_yaml
+    from flagella_gym.agents.training import SHIPPED_CONFIG
+    from flagella_gym.cli import main
+    small = dataclasses.replace(SHIPPED_CONFIG, total_timesteps=256, n_envs=8,
+                                checkpoint_every=128,
+                                hyperparams={**SHIPPED_CONFIG.hyperparams, "n_steps": 32,
+                                             "batch_size": 64, "n_epochs": 1})
+    recipe = tmp_path / "small.yml"
+    recipe.write_text(recipe_yaml(small, comment="a test recipe"))
+    out = tmp_path / "run"
+    assert main(["train", "--config", str(recipe), "--out", str(out), "--seed", "3",
+                 "--no-progress"]) == 0
+    written = json.loads((out / "config.json").read_text())
+    assert written["total_timesteps"] == 256 and written["seed"] == 3
+    assert written["rungs"] == ["phase"] and written["hyperparams"]["n_steps"] == 32
+    assert load_policy(str(out / "model.zip")).num_timesteps == 256
+    capsys.readouterr()
+    recipe.write_text(recipe.read_text().replace("seed: 0", "seed: 0\n  schedule: cosine"))
+    assert main(["train", "--config", str(recipe), "--out", str(tmp_path / "b")]) == 2
+    assert "schedule" in capsys.readouterr().err

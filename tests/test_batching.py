@@ -9,7 +9,7 @@ import flagella_gym  # noqa: F401  (registers the envs)
 from flagella_gym.envs.batched import BatchedSwimmerEnv
 from flagella_gym.parameters import preset
 from flagella_gym.simulation import Simulation, SolverOptions
-from flagella_gym.simulation_batch import advance_all
+from flagella_gym.simulation.batch import advance_all
 
 
 @pytest.mark.parametrize("model", ["decoupled", "chemoeh"])

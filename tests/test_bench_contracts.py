@@ -1,7 +1,10 @@
-"""The benchmark reports' keys that checks read (issues 15, 16), through the commands and
-functions as written, on small cases (benchmarks, not timings: no wall time is asserted)."""
+"""The benchmark reports' keys that checks read, through the commands and functions as
+written, on small cases (benchmarks, not timings: no wall time is asserted); the benchmarks
+page written from the saved reports."""
 
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,11 +17,18 @@ def _json_report(capsys, argv: list[str]) -> dict:
     return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
 
 
-def test_bench_fidelity_json_reports_the_worst_cases(capsys):
+def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
     """`bench fidelity --json`: the worst cases against the decoupled model, with the
-    constant-control figures inside the issue's targets (2 %, R² ≥ 0.98)."""
+    constant-control figures inside their targets (2 %, R² ≥ 0.98); ``--save`` keeps the
+    same report with what it was measured on."""
     report = _json_report(capsys, ["bench", "fidelity", "--json", "--sequences", "1",
-                                   "--duration", "20", "--chemoeh", "0"])
+                                   "--duration", "20", "--chemoeh", "0",
+                                   "--save", str(tmp_path)])
+    saved = json.loads((tmp_path / "fidelity.json").read_text())
+    assert saved["bench"] == "fidelity"
+    assert json.dumps(saved["report"], sort_keys=True) == json.dumps(report, sort_keys=True)
+    assert saved["measured_on"]["cores"] == os.cpu_count()
+    assert saved["measured_on"]["command"].startswith("flagella-gym bench fidelity")
     for key in ("speed_rel_err", "turn_rate_err", "gamma_r2", "path_rel_err", "heading_err"):
         assert np.isfinite(report[key]), key
     assert report["speed_rel_err"] < 0.02 and report["turn_rate_err"] < 0.002
@@ -28,8 +38,8 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys):
 
 
 def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):
-    """`bench env --json` (issue 15: the activity-span speeds; issue 16: the phase rung's
-    single-env and 1024-env vector speeds), a short run."""
+    """`bench env --json`: the activity-span speeds, the phase rung's single-env and 1024-env
+    vector speeds, a short run."""
     report = _json_report(capsys, ["bench", "env", "--json", "--steps", "4"])
     for key in ("wide_activity_steps_per_s", "default_activity_steps_per_s"):
         assert report[key] > 0
@@ -64,3 +74,40 @@ def test_the_speedup_bound_is_set_by_the_longest_run():
     assert speedup_bound([1.0, 1.0, 1.0, 1.0]) == 2.0          # even runs pack perfectly
     assert speedup_bound([17.1, 14.1]) == pytest.approx(31.2 / 17.1)
     assert speedup_bound([3.0, 1.0, 1.0, 1.0], workers=3) == 2.0
+
+
+def test_bench_report_writes_the_page_from_the_saved_results(capsys, tmp_path):
+    from flagella_gym.bench.report import measured_on, save_result
+    results = tmp_path / "results"
+    swimmer = {"rd_tau_per_s": 31.25, "chemoeh_tau_per_s": 8.0, "decoupled_tau_per_s": 30.0,
+               "chemoeh_over_rd": 3.906, "decoupled_over_rd": 1.04,
+               "ida": {"chemoeh_over_rd": 3.7}, "bdf_speedup_over_ida": {"chemoeh": 3.1},
+               "chemoeh_head_velocity": 0.02661}
+    save_result("swimmer", swimmer, str(results), argv=["bench", "swimmer", "--save"])
+    save_result("evaluate-decoupled", {"shipped": {
+        "success_rate": 1.0, "mean_time": 159.2, "mean_final_distance": 0.47,
+        "mean_return": 12.53, "episodes": 50, "solver_failures": 0}}, str(results),
+        argv=["evaluate", "--model", "decoupled", "--save"])
+    page = tmp_path / "benchmarks.md"
+    assert main(["bench", "report", "--out", str(page), "--results", str(results)]) == 0
+    text = page.read_text()
+    meta = measured_on([])
+    header = text.splitlines()[2]
+    assert meta["date"] in header and f"{os.cpu_count()} cores" in header
+    assert f"`{meta['commit']}`" in header
+    # each row: the value at its key, formatted, beside its target
+    assert "| chemoEH cost / RD cost | 3.91× | ≤ 4× |" in text
+    assert "| chemoEH head speed, L/τ | 0.0266 |  |" in text
+    assert "| BDF speed-up over IDA, chemoEH | 3.1× |  |" in text
+    assert "`flagella-gym bench swimmer --save`" in text
+    assert "| shipped | 1.00 | 159 | 0.47 | 12.53 | 50 | 0 |" in text
+    assert text.index("## Swimmer cost") < text.index("## Evaluation on the decoupled rung")
+
+
+def test_the_benchmarks_page_is_written_from_the_saved_results():
+    """docs/benchmarks.md is what `bench report` makes of docs/benchmarks/*.json (regenerate
+    it with `flagella-gym bench report --out docs/benchmarks.md`)."""
+    from flagella_gym.bench.report import load_results, render_page
+    docs = Path(__file__).parents[1] / "docs"
+    page = render_page(load_results(str(docs / "benchmarks")))
+    assert (docs / "benchmarks.md").read_text() == page

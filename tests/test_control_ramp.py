@@ -1,19 +1,18 @@
-"""Ramped control switches (flagella_gym.control_ramp): the stages, the retry after a switch the
-solver cannot make at once, and what a ramp does to a switch that needs none."""
+"""Ramped control switches (flagella_gym.simulation.control_ramp): the stages, the retry after a
+switch the solver cannot make at once, and what a ramp does to a switch that needs none."""
 
 import math
 import pickle
 
 import numpy as np
 import pytest
-from _saved_states import saved_chemoeh_switch
 
-from flagella_gym.control_ramp import SWITCH_RAMP, ramp_stages, stage_ends
-from flagella_gym.envs.limit_cycle import limit_cycle, place
+from flagella_gym.simulation.control_ramp import SWITCH_RAMP, ramp_stages, stage_ends
+from flagella_gym.simulation.limit_cycle import limit_cycle, place
 from flagella_gym.numerics.solver import SolverFailure
 from flagella_gym.parameters import MotorParams, SwimmerParams
 from flagella_gym.simulation import Simulation, Snapshot, SolverOptions
-from flagella_gym.simulation_batch import advance_all
+from flagella_gym.simulation.batch import advance_all
 
 BEFORE = SwimmerParams(mu_a=6000.0, sp=0.5, curvature=-1.5)
 AFTER = SwimmerParams(mu_a=6000.0 / 9, sp=2.0, curvature=1.5)
@@ -41,15 +40,16 @@ def test_a_ramp_takes_at_most_half_of_a_short_interval():
         stage_ends(1.0, 1.0)
 
 
-def _saved_switch() -> tuple[Snapshot, SwimmerParams]:
+@pytest.fixture
+def abrupt_switch(saved_chemoeh_switch) -> tuple[Snapshot, SwimmerParams]:
     """A chemoEH state of the maxima stress case (activity, viscosity, asymmetry spans 3, 2,
     1.5; 0.05 τ steps) just before μa fell 9× (6000 → 667) at Sp = 2, C = 1.5: the
     instantaneous switch fails within 1e-3 τ (error test at h ~ 1e-19 in the IDA window)."""
     return saved_chemoeh_switch("chemoeh_abrupt_switch")
 
 
-def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped():
-    snap, after = _saved_switch()
+def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped(abrupt_switch):
+    snap, after = abrupt_switch
     instant = Simulation.restore(snap)
     instant.set_params(after)
     instant.forget_switch()            # no state to go back to: the switch stays abrupt
@@ -76,8 +76,8 @@ def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped():
     assert batched.statistics()["ramped_switches"] == 1
 
 
-def test_a_switch_that_needs_no_ramp_is_not_ramped():
-    snap, after = _saved_switch()
+def test_a_switch_that_needs_no_ramp_is_not_ramped(abrupt_switch):
+    snap, after = abrupt_switch
     params = snap.params.replace(curvature=1.0)      # a small change of C at μa = 6000
     sim = Simulation.restore(snap)
     sim.set_params(params)

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from flagella_gym.analysis.linear_response import linear_mode
+from flagella_gym.fitting.linear_response import linear_mode
 from flagella_gym.analysis.waveforms import load_mode
 from flagella_gym.cli import main
 from flagella_gym.parameters import MotorParams

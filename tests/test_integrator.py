@@ -162,8 +162,8 @@ def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch)
     full budget."""
     from flagella_gym.numerics import bdf
     from flagella_gym.numerics.solver import SolverFailure
-    from flagella_gym.physics import rd
-    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
+    from flagella_gym.physics import rd_dae
+    monkeypatch.setattr(rd_dae, "sliding_drag_floor", lambda params: 0.0)
     params, t0, restored = _snap_through()
     monkeypatch.setattr(bdf.BDFSolver, "_restart_fresh", lambda self: False)
     sim = restored()
@@ -180,14 +180,12 @@ def test_bdf_takes_back_a_window_where_ida_stalls_in_a_snap_through(monkeypatch)
         restored().advance(t0 + 0.05)
 
 
-def test_a_consistent_restart_exists_next_to_a_team_at_the_exponent_cap():
+def test_a_consistent_restart_exists_next_to_a_team_at_the_exponent_cap(saved_chemoeh_switch):
     """A saved chemoEH state (spans at their maxima) whose action change -- μa 6000 → 667 and
     C −1.5 → +1.5 at once -- leaves a motor team at the detachment exponent's cap (residual
     rows of ~1e129 at the old y').  The consistent restart must find the state that exists
     there (it did not while difference increments were scaled by the largest row of their
     band, ~1e120 for a shear-rate column), and the 0.05 τ step then runs."""
-    from _saved_states import saved_chemoeh_switch
-
     from flagella_gym.numerics.consistency import consistent_state
     snap, after = saved_chemoeh_switch("chemoeh_switch_at_the_cap")
     t0 = snap.t
@@ -207,16 +205,16 @@ def test_a_consistent_restart_exists_next_to_a_team_at_the_exponent_cap():
 
 
 def test_the_drag_floor_is_the_models_drag_above_it_and_smooth_below():
-    """rd.floored_drag: the sliding drag itself from twice the floor up, C¹ at 2·floor and at
+    """rd_dae.floored_drag: the sliding drag itself from twice the floor up, C¹ at 2·floor and at
     0, never below the floor; the floor is DRAG_FLOOR_FRACTION of the rest drag μa ζ·2n₀ with
-    n₀ = η/(η + (1 − η) e^{f*}) (docs/MODEL: motor kinetics); no floor leaves every drag as it
-    is, but for a drag of exactly 0 (rd.DRAG_FLOOR)."""
-    from flagella_gym.physics import rd
+    n₀ = η/(η + (1 − η) e^{f*}) (docs/model.md §2); no floor leaves every drag as it
+    is, but for a drag of exactly 0 (rd_dae.DRAG_FLOOR)."""
+    from flagella_gym.physics import rd_dae
     f = 0.5
     knee, bend = 2 * f, 1 / (4 * f)
 
     def g(d):
-        return rd.floored_drag(d, knee, bend)
+        return rd_dae.floored_drag(d, knee, bend)
     for d in (1.0, 1.0 + 1e-12, 7.0, 1e6):
         assert g(d) == d
     assert g(0.0) == f and g(-3.0) == f
@@ -227,22 +225,22 @@ def test_the_drag_floor_is_the_models_drag_above_it_and_smooth_below():
     values = [g(d) for d in np.linspace(0.0, 2 * f, 101)]
     assert np.all(np.diff(values) >= 0.0) and min(values) == f
     for d in (-3.0, 1e-9, 5.0):
-        assert rd.floored_drag(d, 0.0, 0.0) == d
-    assert rd.floored_drag(0.0, 0.0, 0.0) == rd.DRAG_FLOOR
+        assert rd_dae.floored_drag(d, 0.0, 0.0) == d
+    assert rd_dae.floored_drag(0.0, 0.0, 0.0) == rd_dae.DRAG_FLOOR
     params = preset("bull-sperm")
     n0 = params.eta / (params.eta + (1 - params.eta) * np.exp(params.f_star))
-    floor = rd.DRAG_FLOOR_FRACTION * params.mu_a * params.zeta * 2 * n0
-    assert rd.sliding_drag_floor(params) == pytest.approx(floor, rel=1e-14)
-    assert rd.drag_floor_coefficients(params) == pytest.approx((2 * floor, 0.25 / floor))
+    floor = rd_dae.DRAG_FLOOR_FRACTION * params.mu_a * params.zeta * 2 * n0
+    assert rd_dae.sliding_drag_floor(params) == pytest.approx(floor, rel=1e-14)
+    assert rd_dae.drag_floor_coefficients(params) == pytest.approx((2 * floor, 0.25 / floor))
 
 
 def test_the_drag_floor_does_not_touch_a_beat_that_stays_away_from_it(monkeypatch):
     """The bull-sperm beat (runaway detachments included) never brings a node's drag near the
     floor: 20 τ with and without it are identical bit for bit."""
-    from flagella_gym.physics import rd
+    from flagella_gym.physics import rd_dae
     params = preset("bull-sperm")
     with_floor = simulate("rd", params, 20.0)
-    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
+    monkeypatch.setattr(rd_dae, "sliding_drag_floor", lambda params: 0.0)
     without = simulate("rd", params, 20.0)
     for name in ("gamma", "n_plus", "n_minus"):
         np.testing.assert_array_equal(with_floor[name].values, without[name].values)
@@ -256,7 +254,7 @@ def test_the_drag_floor_keeps_a_switch_out_of_the_singular_limit(monkeypatch):
     tip relaxes toward the new static curvature; without it (the paper's λ = 0 taken
     literally) the step fails, in BDF and in IDA."""
     from flagella_gym.numerics.solver import SolverFailure
-    from flagella_gym.physics import rd
+    from flagella_gym.physics import rd_dae
     params, t0, restored = _saved_decoupled_state("decoupled_singular_limit")
     sim = restored()
     tip_before = sim.fields()["gamma"][-1]
@@ -264,6 +262,6 @@ def test_the_drag_floor_keeps_a_switch_out_of_the_singular_limit(monkeypatch):
     assert sim.statistics()["ida_fallbacks"] == 0
     _check_snapped(sim, params, tip_before)
 
-    monkeypatch.setattr(rd, "sliding_drag_floor", lambda params: 0.0)
+    monkeypatch.setattr(rd_dae, "sliding_drag_floor", lambda params: 0.0)
     with pytest.raises(SolverFailure):
         restored().advance(t0 + 0.05)

@@ -121,7 +121,7 @@ def test_rd_exact_jacobian_equals_central_differences(state, beating):
     largest entry: at a beat, where both teams are below the drag floor's knee (its quadratic
     branch), without sliding feedback, and at the paper grid's costliest corner (μa = 15000,
     η = 0.02), with y' off the trajectory so that every term of the γ rows counts."""
-    from flagella_gym.physics import rd
+    from flagella_gym.physics import rd_dae
     if state == "paper corner":
         sim = Simulation("rd", MotorParams(mu=100.0, mu_a=15000.0, eta=0.02, zeta=1.0),
                          SolverOptions(points=21))
@@ -138,11 +138,11 @@ def test_rd_exact_jacobian_equals_central_differences(state, beating):
     if state == "floored":      # both teams at a few interior nodes far below their rest value
         for node in (3, 4, 8):
             y[3 * node + 1:3 * node + 3] = [2e-4, 5e-4]
-        knee = s.params[rd.P_DRAG_KNEE]
-        drag = s.params[rd.P_MU_A] * s.params[rd.P_ZETA] * 7e-4 + s.params[rd.P_LAM]
+        knee = s.params[rd_dae.P_DRAG_KNEE]
+        drag = s.params[rd_dae.P_MU_A] * s.params[rd_dae.P_ZETA] * 7e-4 + s.params[rd_dae.P_LAM]
         assert 0.0 < drag < knee
     fy, fyp = np.zeros_like(s.state.fy), np.zeros_like(s.state.fyp)
-    rd.jacobian(0.0, y, yp, s.params, s.uband, fy, fyp)
+    rd_dae.jacobian(0.0, y, yp, s.params, s.uband, fy, fyp)
     jy, jyp = _central_differences(s.config.model, y, yp, s.params)
     for exact, numeric in ((_dense(fy, s.uband), jy), (_dense(fyp, s.uband), jyp)):
         row_scale = np.maximum(np.abs(numeric).max(axis=1, keepdims=True), 1e-300)

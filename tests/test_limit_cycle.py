@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-import flagella_gym.envs.limit_cycle as lc
-from flagella_gym.envs.limit_cycle import limit_cycle, place
+import flagella_gym.simulation.limit_cycle as lc
+from flagella_gym.simulation.limit_cycle import limit_cycle, place
 from flagella_gym.parameters import SwimmerParams, preset
 from flagella_gym.simulation import Simulation
 

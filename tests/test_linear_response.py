@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import trapezoid
 from scipy.optimize import brentq
 
-from flagella_gym.analysis.linear_response import (
+from flagella_gym.fitting.linear_response import (
     amplitude_r_squared,
     boundary_matrix,
     characteristic_roots,

@@ -12,7 +12,7 @@ from flagella_gym import models
 from flagella_gym.models import Body, FixedFrame, Model, get_model, register, unregister
 from flagella_gym.parameters import parameter, validate
 from flagella_gym.simulation import Simulation, SolverOptions, simulate
-from flagella_gym.simulation_batch import advance_all
+from flagella_gym.simulation.batch import advance_all
 
 
 def test_the_package_models_implement_the_protocols():

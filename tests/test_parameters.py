@@ -6,16 +6,15 @@ import pytest
 
 from flagella_gym.cli import _add_declared, _model_params, build_parser
 from flagella_gym.parameters import (
-    REGENERATE_DOCS,
     MotorParams,
     SwimmerParams,
     declared,
-    documentation,
     parameter,
     preset,
     valid_values,
 )
 from flagella_gym.simulation import SolverOptions
+from flagella_gym.simulation.options import REGENERATE_DOCS, parameter_documentation
 
 
 @pytest.mark.parametrize("name, value, fragment", [
@@ -99,10 +98,13 @@ def test_cli_flags_and_help_come_from_the_declarations():
     assert help_text == "a new declared number; [0, 1], default 0.5"
 
 
-def test_the_docs_parameter_tables_are_the_declarations():
-
+def test_the_docs_parameter_tables_are_the_declarations(capsys):
     path = Path(__file__).parents[1] / "docs" / "parameters.md"
-    assert path.read_text() == documentation(), f"regenerate it: {REGENERATE_DOCS}"
+    assert path.read_text() == parameter_documentation(), f"regenerate it: {REGENERATE_DOCS}"
+    # the command REGENERATE_DOCS names prints exactly the page
+    from flagella_gym.cli import main
+    assert main(["parameters"]) == 0
+    assert capsys.readouterr().out == path.read_text()
 
 
 def test_presets_with_a_swimmers_sp_in_one_call():

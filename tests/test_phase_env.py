@@ -76,8 +76,8 @@ def test_phase_env_viscosity_reaches_the_chemoeh_axis():
     # the default env's table has the chemoEH viscosity axis: Sp ∈ [0.5, 2] is served (and
     # changes the beat's velocity table, by ≲ 1 %: tests/test_phase_viscosity.py), Sp beyond
     # it is refused naming the control
-    from flagella_gym.envs.rungs import get_rung
-    from flagella_gym.phase.rung import PhaseSwimmer
+    from flagella_gym.rungs import get_rung
+    from flagella_gym.rungs.phase import PhaseSwimmer
     env = gym.make(IDS[1], model="phase").unwrapped
     tables = get_rung("phase").tables(env.base_params, env.options, env._spans())
     assert tables.spec.viscosity_model == "chemoeh" and tables.velocity.shape[2] == 3

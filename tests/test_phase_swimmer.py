@@ -9,12 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from flagella_gym.envs.limit_cycle import limit_cycle
-from flagella_gym.phase.fidelity import head_of, physical
+from flagella_gym.simulation.limit_cycle import limit_cycle
+from flagella_gym.phase.fidelity_cases import head_of, physical
 from flagella_gym.phase.swimmer import PhaseSwimmers
 from flagella_gym.simulation import Simulation
 
-pytest_plugins = ("_phase_fixtures",)  # the shared small table (fixture small_tables)
 
 def _sensors(points: int, k: int = 8) -> np.ndarray:
     return np.rint(np.linspace(0, points - 1, k + 1)[1:]).astype(int)
@@ -193,7 +192,7 @@ def test_action_map_is_the_envs():
     # physical_controls (one row per swimmer) is the documented map, and an env's
     # physical_params is its row; an action the env does not have keeps its base value.
     from flagella_gym.envs.swim import SwimEnv
-    from flagella_gym.phase.swimmer import physical_controls
+    from flagella_gym.parameters import physical_controls
     env = SwimEnv(model="decoupled", actions=("activity", "asymmetry"), max_curvature=1.0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (6, 2))
@@ -231,7 +230,7 @@ def test_pickled_swimmers_continue_bit_for_bit_and_share_lookup_arrays(small_tab
 def test_reference_predictability_gap(small_tables, monkeypatch, tmp_path):
     # The decoupled model against itself: no delay gives the same run bit for bit; a start
     # 0.01 of a period later on the cycle stays close over a few switches but is not the same.
-    from flagella_gym.phase.fidelity import mechanistic_path, random_controls, self_gap
+    from flagella_gym.phase.fidelity_cases import mechanistic_path, random_controls, self_gap
     monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))
     ctrl = random_controls(0, 4, (True, True, False))
     ref = mechanistic_path(small_tables, ctrl, snapshot=3, heading=0.5)

@@ -10,10 +10,10 @@ import os
 import numpy as np
 import pytest
 
-from flagella_gym.envs.limit_cycle import limit_cycle
+from flagella_gym.simulation.limit_cycle import limit_cycle
 from flagella_gym.phase import field_codec
 from flagella_gym.phase.swimmer import PhaseSwimmers
-from flagella_gym.phase.tables import (
+from flagella_gym.phase import (
     DEFAULT_TABLE,
     FORMAT,
     StaleTableError,
@@ -25,7 +25,6 @@ from flagella_gym.phase.tables import (
 )
 from flagella_gym.simulation import Simulation
 
-pytest_plugins = ("_phase_fixtures",)  # the shared small table (fixture small_tables)
 
 def test_phase_k_over_16_is_the_base_cycles_snapshot_k(small_tables):
     # The decoupled env resets on snapshot k of the base cycle; φ = k/16 must be that state.
@@ -158,7 +157,7 @@ def test_builder_is_resumable_and_reproducible(small_tables, tmp_path):
 
 def test_a_wider_table_serves_a_narrower_env_and_nothing_else(small_tables, monkeypatch,
                                                                tmp_path):
-    from flagella_gym.phase.tables import cache_path, covers, tables_for
+    from flagella_gym.phase import cache_path, covers, tables_for
     monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))
     small_tables.save(cache_path(small_tables.spec))
     narrower = dataclasses.replace(small_tables.spec, max_curvature=0.5, activity_span=1.2)

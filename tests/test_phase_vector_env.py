@@ -7,7 +7,7 @@ import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import flagella_gym  # noqa: F401  (registers the ids)
-from flagella_gym.phase.vector_env import PhaseVectorEnv
+from flagella_gym.envs.phase_vector import PhaseVectorEnv
 
 
 def assert_same(a, b, path="") -> None:

@@ -8,8 +8,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flagella_gym.phase.fidelity import constant_case
-from flagella_gym.phase.tables import (
+from flagella_gym.phase.fidelity_cases import constant_case
+from flagella_gym.phase import (
     DEFAULT_TABLE,
     StaleTableError,
     TableSpec,
@@ -21,7 +21,6 @@ from flagella_gym.phase.tables import (
     tables_for,
 )
 
-pytest_plugins = ("_phase_fixtures",)  # small_tables, viscosity_tables
 
 
 def test_v0_slice_is_the_decoupled_table_bit_for_bit(small_tables, viscosity_tables):

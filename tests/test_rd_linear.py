@@ -6,7 +6,7 @@ import pytest
 from flagella_gym.analysis import r_squared, summarize
 from flagella_gym.analysis.summary import mode_of
 from flagella_gym.parameters import MotorParams, preset
-from flagella_gym.physics import rd
+from flagella_gym.physics import rd_dae
 from flagella_gym.physics.motors import equilibrium_bound_fraction
 from flagella_gym.physics.stability import (
     activity_for_epsilon,
@@ -25,7 +25,7 @@ def test_no_feedback_modes_decay_at_the_diffusion_rate(k):
     s = np.linspace(0.0, 1.0, m)
     shape = np.sin((k + 0.5) * np.pi * s)
     n0 = np.full(m, equilibrium_bound_fraction(params.eta, params.f_star))
-    y0, yp0 = rd.pack_state(1e-2 * shape, n0, n0.copy(), params)
+    y0, yp0 = rd_dae.pack_state(1e-2 * shape, n0, n0.copy(), params)
     ds = simulate_rd(params, 2.0, initial=(y0, yp0), save_every=0.05)
     amplitude = ds["gamma"].values @ shape / (shape @ shape)
     measured = -np.polyfit(ds["time"].values, np.log(amplitude), 1)[0]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flagella_gym.parameters import preset
-from flagella_gym.results import head_frame_centreline, load, save
+from flagella_gym.simulation.results import head_frame_centreline, load, save
 from flagella_gym.simulation import simulate_rd
 
 

@@ -8,7 +8,7 @@ from flagella_gym.numerics.bdf import BDFSolver
 from flagella_gym.numerics.ida import DAESolver
 from flagella_gym.numerics.solver import SolverFailure
 from flagella_gym.parameters import preset
-from flagella_gym.physics import rd
+from flagella_gym.physics import rd_dae
 from flagella_gym.simulation import SolverOptions, simulate_rd
 from flagella_gym.simulation import rd_solver as _rd_solver
 
@@ -47,7 +47,7 @@ def test_restart_from_saved_state_continues_the_same_trajectory(rd_solver):
     restored = rd_solver(params)
     restored.restart(*saved)
     restored.advance(5.0)
-    gamma = slice(0, None, rd.NV)
+    gamma = slice(0, None, rd_dae.NV)
     np.testing.assert_allclose(restored.y[gamma], reference.y[gamma], atol=1e-4)
 
 
@@ -55,11 +55,11 @@ def test_restart_with_new_parameters_uses_them(rd_solver):
     params = preset("notebook")
     solver = rd_solver(params)
     solver.advance(2.0)
-    f = rd.unpack(solver.y)
-    y, yp = rd.pack_state(f["gamma"], f["n_plus"], f["n_minus"], params.replace(mu_a=0.0, lam=1.0))
-    solver.restart(solver.t, y, yp, rd.pack_params(params.replace(mu_a=0.0, lam=1.0), 101))
+    f = rd_dae.unpack(solver.y)
+    y, yp = rd_dae.pack_state(f["gamma"], f["n_plus"], f["n_minus"], params.replace(mu_a=0.0, lam=1.0))
+    solver.restart(solver.t, y, yp, rd_dae.pack_params(params.replace(mu_a=0.0, lam=1.0), 101))
     solver.advance(12.0)
-    assert np.abs(rd.unpack(solver.y)["gamma"]).max() < 1e-6  # relaxed: nothing drives it
+    assert np.abs(rd_dae.unpack(solver.y)["gamma"]).max() < 1e-6  # relaxed: nothing drives it
 
 
 def test_failure_is_reported_not_raised_by_simulate(rd_solver, integrator):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import flagella_gym  # noqa: F401
-from flagella_gym.envs.spans import MAX_SPANS
+from flagella_gym.rungs.spans import MAX_SPANS
 
 ALL_ACTIONS = ("activity", "viscosity", "asymmetry")
 MAP = os.path.join(os.path.dirname(flagella_gym.__file__), "data", "wellposedness.json")

@@ -10,7 +10,7 @@ import scipy.linalg
 from scipy.optimize import brentq
 
 from flagella_gym.parameters import MotorParams, preset
-from flagella_gym.physics import rd
+from flagella_gym.physics import rd_dae
 from flagella_gym.physics import stability as st
 
 
@@ -100,16 +100,16 @@ def test_discretised_rd_residual_has_the_continuum_threshold():
     quiescent state: its generalised eigenvalues J_y v = −λ J_y' v cross zero at μa_crit."""
     m, mu = 101, 100.0
     n0 = _n0(ETA)
-    y0 = np.zeros(rd.NV * m)
-    y0[1::rd.NV] = n0
-    y0[2::rd.NV] = n0
+    y0 = np.zeros(rd_dae.NV * m)
+    y0[1::rd_dae.NV] = n0
+    y0[2::rd_dae.NV] = n0
 
     def eigenvalues(mu_a):
-        p = rd.pack_params(MotorParams(mu=mu, mu_a=mu_a, eta=ETA, zeta=ZETA), m)
+        p = rd_dae.pack_params(MotorParams(mu=mu, mu_a=mu_a, eta=ETA, zeta=ZETA), m)
 
         def residual(y, yp):
             r = np.zeros_like(y)
-            rd.residual(0.0, y, yp, r, p)
+            rd_dae.residual(0.0, y, yp, r, p)
             return r
         jy = _jacobian(lambda y: residual(y, np.zeros_like(y)), y0)
         jyp = _jacobian(lambda yp: residual(y0, yp), np.zeros_like(y0))

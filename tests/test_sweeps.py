@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from flagella_gym.analysis.fitting import fit
+from flagella_gym.fitting.sweep_fit import fit
 from flagella_gym.analysis.waveforms import (
     ModeData,
     beat_plane_projection,
@@ -19,7 +19,7 @@ from flagella_gym.analysis.waveforms import (
     load_mode,
 )
 from flagella_gym.parameters import MotorParams
-from flagella_gym.results import head_frame_centreline
+from flagella_gym.simulation.results import head_frame_centreline
 from flagella_gym.simulation import SolverOptions, simulate_rd
 from flagella_gym.sweeps import SweepSpec, SweepStore, load_spec, run_sweep
 from flagella_gym.sweeps.runner import execute

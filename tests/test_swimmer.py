@@ -10,7 +10,7 @@ from flagella_gym.analysis import r_squared
 from flagella_gym.analysis.summary import mode_of
 from flagella_gym.analysis.swimming import force_balance, swimming_measures
 from flagella_gym.parameters import SwimmerParams, preset
-from flagella_gym.physics.decoupled import rigid_body_velocity, rigid_body_velocity_one
+from flagella_gym.physics.rigid_body import rigid_body_velocity, rigid_body_velocity_one
 from flagella_gym.physics.stability import activity_for_epsilon
 from flagella_gym.simulation import Simulation, simulate
 

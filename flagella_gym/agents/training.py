@@ -1,5 +1,8 @@
 """Train stable-baselines3 agents (PPO by default, SAC optional) on the flagella-gym envs.
 
+What to train is a :class:`TrainConfig`, written as a recipe file in rl-zoo3's layout
+(``agents/*.yml``, read by :func:`~.recipes.load_recipe`).
+
 With ``vector_env`` the ``n_envs`` swimmers are one ``gym.make_vec`` env in this process,
 through the :class:`~.vec_env.SB3VecEnv` adapter (the phase rung steps them as arrays: the
 shipped policy's recipe); otherwise they run in ``SubprocVecEnv`` workers (one process per env,
@@ -56,22 +59,6 @@ class TrainConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer in [1, inf), got {value!r}")
-
-
-# The configuration of the policy shipped in flagella_gym/agents/policies/ (see agents/).
-# Trained from scratch (no behaviour cloning) on the phase rung: 64 swimmers stepped as one
-# array vector env in this process (SB3VecEnv), 4M steps, ~5 min here (PPO's own updates set
-# the pace: ~14k steps/s).  One decision per 2 τ (about 0.6 beat): the concentration change
-# over a control interval is then dominated by swimming, not by the head's wobble within the
-# beat.  The policy runs unchanged on the decoupled and chemoEH rungs (README: its success on
-# each).
-SHIPPED_CONFIG = TrainConfig(
-    env_kwargs={"model": "phase", "control_interval": 2.0},
-    total_timesteps=4_000_000, n_envs=64, seed=0, checkpoint_every=100_000,
-    warm_start_episodes=0, vector_env=True,
-    hyperparams={"n_steps": 128, "batch_size": 1024, "n_epochs": 5, "learning_rate": 3e-4,
-                 "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0, "clip_range": 0.2,
-                 "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -0.5}})
 
 
 def _single_thread() -> None:
@@ -215,3 +202,8 @@ def load_policy(path: str):
     config = policy_config(path)
     algorithm = config.algorithm if config else "ppo"
     return (PPO if algorithm == "ppo" else SAC).load(path, device="cpu")
+
+
+#: The configuration the shipped policy was trained with (its ``config.json``; the same recipe
+#: as ``agents/chemotaxis-ppo.yml``, which says why it is what it is).
+SHIPPED_CONFIG = policy_config(SHIPPED_POLICY)

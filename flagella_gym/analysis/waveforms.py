@@ -11,7 +11,7 @@ Accepted layouts (arclength normalised to s ∈ [0, 1], base at s = 0; angles in
   principal axes of all points), then ψ = atan2(dv/ds, du/ds) on a uniform arclength grid.
 * NPZ first mode: ``mode`` (complex), or ``mode_real`` and ``mode_imag``, or ``amplitude`` and
   ``phase``; optional ``s``, ``omega`` (rad/s) and ``omega_bar`` (ξn ω L⁴/κ, for the linear
-  response models of :mod:`.linear_response`).
+  response models of :mod:`flagella_gym.fitting.linear_response`).
 * CSV first mode: header ``s,amplitude,phase``.
 
 Fits compare modes of the angle relative to the base, ψ(s, t) − ψ(0, t) (the paper's γ_exp):

@@ -2,7 +2,7 @@
 
 The notebook solves the moment balance for γ_t explicitly and integrates the resulting ODE
 (γ, n+, n−) with scipy's BDF and a sparse Jacobian pattern; n± are clipped at zero inside the
-right-hand side.  Same discretisation and start as :mod:`flagella_gym.physics.rd` (mirror
+right-hand side.  Same discretisation and start as :mod:`flagella_gym.physics.rd_dae` (mirror
 tip node, paper's Gaussian), so the two limit cycles can be compared directly.
 """
 
@@ -17,9 +17,9 @@ import xarray as xr
 from scipy.integrate import solve_ivp
 
 from ..parameters import MotorParams
-from ..physics import rd
+from ..physics import rd_dae
 from ..physics.motors import motor_rates_array
-from ..results import make_dataset
+from ..simulation.results import make_dataset
 
 __all__ = ["simulate_rd_baseline"]
 
@@ -49,8 +49,8 @@ def simulate_rd_baseline(params: MotorParams, t_end: float = 100.0, *, points: i
     d2 = _second_difference(m)
     curvature_term = np.zeros(m)
     curvature_term[-1] = 2.0 * params.curvature * (m - 1)  # mirror node carries γ_s(1) = C
-    y0, _ = rd.initial_state(params, m)
-    fields0 = rd.unpack(y0)
+    y0, _ = rd_dae.initial_state(params, m)
+    fields0 = rd_dae.unpack(y0)
     u0 = np.concatenate([fields0["gamma"], fields0["n_plus"], fields0["n_minus"]])
     start = _time.perf_counter()
 

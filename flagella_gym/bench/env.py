@@ -18,7 +18,7 @@ the batched vector env against ``SyncVectorEnv``.
    without (target ≥ 0.9), timed interleaved.
 4. Bang-bang actions on the decoupled env at the default spans and at the widest documented
    ones: ``default_activity_steps_per_s``, ``wide_activity_steps_per_s`` and the solver
-   failures of each (issue 15's targets: a ratio ≥ 1/3, failures ≤ 0.1 %).
+   failures of each (targets: a ratio ≥ 1/3, failures ≤ 0.1 %).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from ..envs.spans import MAX_SPANS
+from ..rungs.spans import MAX_SPANS
 from ..recording import VectorRecorder
 from ..simulation import Simulation
 
@@ -101,7 +101,7 @@ def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print
 def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600, seed: int = 0,
                log=print) -> dict:
     """Env steps/s of the phase rung: one env through gym.make, and ``num_envs`` through
-    gym.make_vec (the array vector env, :class:`~flagella_gym.phase.vector_env.PhaseVectorEnv`,
+    gym.make_vec (the array vector env, :class:`~flagella_gym.envs.phase_vector.PhaseVectorEnv`,
     with next-step autoresets and random actions; the decoupled rung's steps/s of the same run
     is the baseline)."""
     env = gym.make(ENV_ID, model="phase")
@@ -148,18 +148,18 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600,
             "recorder_speed_ratio": plain_s / recorded_s}
 
 
-#: The widest spans the envs document (flagella_gym.envs.spans: activity 3, curvature 1.5).
+#: The widest spans the envs document (flagella_gym.rungs.spans: activity 3, curvature 1.5).
 WIDE_SPANS = {k: v for k, v in MAX_SPANS.items() if k != "viscosity_span"}
 
 
 def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:
     """Decoupled env steps/s under bang-bang actions (all three actions, 0.5 τ steps) at the
     default spans and at :data:`WIDE_SPANS`, and the solver failures of each (the
-    well-posedness map's switching case, :func:`~flagella_gym.analysis.wellposedness.
+    well-posedness map's switching case, :func:`~flagella_gym.bench.wellposedness.
     stress_case`)."""
     import inspect
 
-    from ..analysis.wellposedness import stress_case
+    from .wellposedness import stress_case
     from ..envs.base import SwimmerEnv
     from ..envs.chemotaxis import ChemotaxisEnv
     defaults = {name: inspect.signature(cls).parameters[name].default     # Chemotaxis-v0's

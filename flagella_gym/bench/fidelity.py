@@ -38,9 +38,12 @@ from collections.abc import Callable
 import numba
 import numpy as np
 
-from ..phase import fidelity as F
+from ..phase import fidelity_cases as F
+from ..phase.cache import default_tables
 from ..phase.swimmer import PhaseSwimmers
-from ..phase.tables import PhaseTables, default_tables, load_tables
+from ..phase.table import PhaseTables, load_tables
+from ..simulation.driver import Simulation
+from ..simulation.limit_cycle import limit_cycle
 
 __all__ = ["run_fidelity_bench", "run_phase_speed_bench"]
 
@@ -235,8 +238,6 @@ def _viscosity_report(tables: PhaseTables, seeds: list[int], hold: float, durati
 def run_phase_speed_bench(swimmers: int = 1024, dt: float = 0.5, table: str | None = None,
                           seed: int = 0, log: Callable[[str], None] = print) -> dict:
     """Raw phase-model steps/s at N = 1 and N = ``swimmers`` against the decoupled model."""
-    from ..envs.limit_cycle import limit_cycle
-    from ..simulation import Simulation
     tables = _tables(table)
     spec = tables.spec
     rng = np.random.default_rng(seed)

@@ -22,7 +22,7 @@ from ..analysis.summary import mode_of
 from ..baseline.notebook_rd import simulate_rd_baseline
 from ..parameters import MotorParams, preset
 from ..simulation import SolverOptions, simulate_rd
-from ..sweep_grid import paper_grid
+from ..sweeps.grid import paper_grid
 
 __all__ = ["run_rd_bench"]
 

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..parameters import preset
 from ..simulation import simulate_rd
-from ..sweep_grid import paper_grid
+from ..sweeps.grid import paper_grid
 from ..sweeps.dask_driver import run_runs
 from ..sweeps.spec import Run
 from ..sweeps.store import SweepStore

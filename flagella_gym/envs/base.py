@@ -29,10 +29,10 @@ import gymnasium as gym
 import numpy as np
 
 from ..numerics.solver import SolverFailure
-from ..parameters import SwimmerParams, check_range, preset
-from ..simulation import SolverOptions
-from .rungs import START_PHASES, Swimmer, get_rung
-from .task import Task, head_of, physical_controls, planar_norm
+from ..parameters import SwimmerParams, check_range, default_swimmer_params, physical_controls
+from ..rungs import START_PHASES, Swimmer, get_rung
+from ..simulation.options import SolverOptions
+from .task import Task, head_of, planar_norm
 
 __all__ = ["SwimmerEnv", "ACTION_NAMES"]
 
@@ -40,9 +40,8 @@ ACTION_NAMES = ("activity", "viscosity", "asymmetry")
 OBS_BOUND = 5.0
 
 
-def default_params() -> SwimmerParams:
-    """The bull-sperm set at Sp = 1 (the paper's decoupling region)."""
-    return preset("bull-sperm", sp=1.0)
+#: The envs' base swimmer unless ``params`` is given (the bull-sperm set at Sp = 1).
+default_params = default_swimmer_params
 
 
 class SwimmerEnv(gym.Env):
@@ -50,7 +49,7 @@ class SwimmerEnv(gym.Env):
 
     Args:
         model: the rung: "chemoeh" (full elastohydrodynamics) or "decoupled" (RD beat +
-            rigid body), see :mod:`.rungs`.
+            rigid body) or "phase" (the fast rung), see :mod:`flagella_gym.rungs`.
         actions: names from ``ACTION_NAMES``.
         control_interval: simulated time per step, τ, in (0, 50].
         sensors: number K of γ sensors along the flagellum, ≥ 1.
@@ -139,7 +138,8 @@ class SwimmerEnv(gym.Env):
         return self.activity_span, self.viscosity_span, self.max_curvature
 
     def physical_params(self, action: np.ndarray, check: bool = False) -> SwimmerParams:
-        """Swimmer parameters for a (clipped) action vector (:func:`.task.physical_controls`);
+        """Swimmer parameters for a (clipped) action vector
+        (:func:`~flagella_gym.parameters.physical_controls`);
         validated if ``check`` (the env checks the corners of its action box when it is made,
         and every action inside maps between them)."""
         mu_a, sp, curvature = physical_controls(
@@ -311,5 +311,5 @@ class SwimmerEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_frame
+        from ..figures.env_frame import render_frame
         return render_frame(self)

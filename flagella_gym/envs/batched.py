@@ -5,7 +5,7 @@
 ``SyncVectorEnv`` over the same single envs -- same spaces, seeds, autoreset modes and info
 layout, and the same episodes bit for bit (it *is* a ``SyncVectorEnv``, whose step runs
 unchanged) -- but before that step applies every swimmer's action and advances all
-simulations together with :func:`flagella_gym.simulation_batch.advance_all` (the compiled BDF
+simulations together with :func:`flagella_gym.simulation.batch.advance_all` (the compiled BDF
 integrator over a stack of swimmers, threads across cores); each env's own step then only
 computes its observation and reward.  The per-swimmer
 Python round trips (one per decoupled sub-step of 0.01 τ) disappear, and the swimmers share
@@ -22,9 +22,11 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import iterate
 
-from ..simulation_batch import advance_all
+from gymnasium.envs.registration import load_env_creator
+
+from ..rungs import get_rung
+from ..simulation.batch import advance_all
 from .base import SwimmerEnv
-from .rungs import get_rung
 
 __all__ = ["BatchedSwimmerEnv", "vector_env", "chemotaxis_vector_env", "swim_vector_env"]
 
@@ -83,11 +85,13 @@ class BatchedSwimmerEnv(SyncVectorEnv):
 
 
 def vector_env(env_id: str, num_envs: int = 1, **kwargs: Any):
-    """The vector env of ``env_id`` on the rung ``model`` names (its ``vector_env``: the
-    batched SyncVectorEnv above for the mechanistic rungs, arrays for the phase rung)."""
+    """The vector env of ``env_id`` on the rung ``model`` names (the class its ``vector_env``
+    entry point names: the batched SyncVectorEnv above for the mechanistic rungs, arrays for
+    the phase rung)."""
     model = kwargs.get("model", inspect.signature(SwimmerEnv).parameters["model"].default)
-    return get_rung(model).vector_env(env_id, num_envs, model=model,
-                                      **{k: v for k, v in kwargs.items() if k != "model"})
+    make = load_env_creator(get_rung(model).vector_env)
+    return make(env_id, num_envs, model=model,
+                **{k: v for k, v in kwargs.items() if k != "model"})
 
 
 def chemotaxis_vector_env(num_envs: int = 1, **kwargs: Any):

@@ -2,7 +2,7 @@
 
 ## Description
 A free-swimming sperm (chemoEH, decoupled or phase-reduced model: the rungs of
-:mod:`flagella_gym.envs.rungs`) in a chemoattractant field senses the
+:mod:`flagella_gym.rungs`) in a chemoattractant field senses the
 concentration at its head.  A symmetric beat swims straight, so steering needs the asymmetry
 action (static curvature C); the default actions are ``("activity", "asymmetry")``.
 

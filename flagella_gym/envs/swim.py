@@ -1,8 +1,8 @@
 """Swim-v0: swim as far as possible along the initial heading, or hold a target speed.
 
 ## Description
-A free-swimming sperm (chemoEH, decoupled or phase-reduced model -- see :mod:`.rungs` --,
-bull-sperm parameters at Sp = 1 by default)
+A free-swimming sperm (chemoEH, decoupled or phase-reduced model: the rungs of
+:mod:`flagella_gym.rungs`; bull-sperm parameters at Sp = 1 by default)
 starts on its beat's limit cycle at a random beat phase and heading.  The agent modulates motor
 activity (and optionally viscosity and beat asymmetry) once per control interval.
 

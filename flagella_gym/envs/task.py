@@ -18,7 +18,7 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Task", "head_of", "planar_norm", "physical_controls"]
+__all__ = ["Task", "head_of", "planar_norm"]
 
 
 @runtime_checkable
@@ -66,27 +66,3 @@ def planar_norm(d: np.ndarray) -> np.ndarray:
     """|d| of planar vectors d (..., 2), written out (np.linalg.norm of one vector goes
     through BLAS and rounds differently from the same norm over rows)."""
     return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
-
-
-def physical_controls(actions: np.ndarray, names: tuple[str, ...], params,
-                      activity_span: float, viscosity_span: float,
-                      max_curvature: float) -> np.ndarray:
-    """The env's action map: actions (N, k) in [-1, 1] named ``names`` (from ``activity``,
-    ``viscosity``, ``asymmetry``) → physical controls (N, 3) = (μa, Sp, C): μa = μa_base ·
-    activity_span^a, Sp = Sp_base · viscosity_span^a, C = max_curvature · a; an action not in
-    ``names`` holds its base value."""
-    actions = np.asarray(actions, float)
-    n = actions.shape[0]
-    out = np.empty((n, 3))
-    out[:, 0], out[:, 1], out[:, 2] = params.mu_a, params.sp, params.curvature
-    for j, name in enumerate(names):
-        if name == "activity":
-            out[:, 0] = params.mu_a * np.power(activity_span, actions[:, j])
-        elif name == "viscosity":
-            out[:, 1] = params.sp * np.power(viscosity_span, actions[:, j])
-        elif name == "asymmetry":
-            out[:, 2] = max_curvature * actions[:, j]
-        else:
-            raise ValueError(f"names must be from ('activity', 'viscosity', 'asymmetry'), "
-                             f"got {name!r}")
-    return out

@@ -5,7 +5,7 @@
   of the DAE itself, so the integrator moves them.
 * :class:`RigidBody` -- the decoupled swimmer: the RD beat in the head frame, moved as a rigid
   body whose velocity follows from zero force and torque under RFT
-  (:mod:`flagella_gym.physics.decoupled`), integrated beside the DAE by the trapezoid rule in
+  (:mod:`flagella_gym.physics.rigid_body`), integrated beside the DAE by the trapezoid rule in
   sub-steps of ``dt``.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from ..numerics.batch_kernel import B_T, B_VALID, BODY_STATE
 from ..parameters import SwimmerParams
-from ..physics.decoupled import body_vector, body_velocity, pose_step
+from ..physics.rigid_body import body_vector, body_velocity, pose_step
 from .protocol import BodyRow, Integrator
 
 __all__ = ["FixedFrame", "PoseInState", "RigidBody", "rigid_to_lab"]

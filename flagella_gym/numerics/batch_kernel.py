@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..physics.decoupled import body_velocity, pose_step
+from ..physics.rigid_body import body_velocity, pose_step
 from . import bdf_kernel as kernel
 from .bdf_kernel import BDFConfig, BDFState
 

@@ -7,7 +7,7 @@ multipliers: one is 1 (the phase direction), the others decay per period by |λ_
 e-folding time T / ln(1/|λ_j|), while rotating by arg λ_j / 2π of a cycle per period.  These
 set what a phase–amplitude (isostable) reduction has to carry: docs/phase-model.md.
 
-Cost: 3m + 1 runs of one period (51 nodes: ≈ 35 s on one core).
+Cost: 3m + 1 runs of one period.
 """
 
 from __future__ import annotations
@@ -16,7 +16,10 @@ import dataclasses
 
 import numpy as np
 
-from .tables import TableSpec, _refined_period
+from ..simulation.driver import Simulation
+from ..simulation.limit_cycle import limit_cycle
+from .sampling import refined_period
+from .table_spec import TableSpec
 
 __all__ = ["floquet_multipliers", "monodromy"]
 
@@ -28,12 +31,10 @@ def monodromy(spec: TableSpec, u: np.ndarray, *, eps: float = 1e-5,
 
     ``eps``: perturbation of each state coordinate; ``rtol``/``atol``: the propagation's
     tolerances (γ and n± alike), which must sit well below ``eps``."""
-    from ..envs.limit_cycle import limit_cycle
-    from ..simulation import Simulation
     params = spec.point_params(*np.asarray(u, float))
     cycle = limit_cycle(spec.model, params, spec.options(), settle=spec.settle)
     snap = cycle.snapshots[0]
-    period = _refined_period(Simulation.restore(snap), cycle.period)
+    period = refined_period(Simulation.restore(snap), cycle.period)
     options = spec.options().replace(rtol=rtol, atol_shape=atol, atol_motors=atol)
 
     def flow(y: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 State per swimmer: the lab pose (x0, y0, θ0) of the base, the beat phase φ ∈ [0, 1) and two
 *effective controls* ũ, ũ_φ ∈ [-1, 1]³ (normalised grid coordinates (a, c, v), see
-:class:`~flagella_gym.phase.tables.TableSpec`): the cycle the beat's shape currently looks like
+:class:`~flagella_gym.phase.table_spec.TableSpec`): the cycle the beat's shape currently looks like
 and the one that sets its phase speed.  After the control u changes, the beat takes several τ to
 settle on the new cycle; the model lets them relax to u at first order, per axis,
 
@@ -10,7 +10,7 @@ settle on the new cycle; the model lets them relax to u at first order, per axis
 
 (τ, τ_φ from the table's spec: measured step responses of the decoupled model).  The shape is
 taken on the cycle family at the table phase ψ = φ + o(ũ), where o is the isochron offset
-(:func:`~flagella_gym.phase.tables.assemble`): γ(s, t) = Γ(s; ψ, ũ).  The rigid-body velocity
+(:func:`~flagella_gym.phase.assembly.assemble`): γ(s, t) = Γ(s; ψ, ũ).  The rigid-body velocity
 is the decoupled model's balance A(Γ) applied to the rate of change of that shape, which is
 linear in γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇:
 
@@ -37,11 +37,10 @@ import weakref
 import numba
 import numpy as np
 
-from ..physics.decoupled import _one
-from ..envs.task import physical_controls  # noqa: F401  (re-exported: the env's action map)
-from .tables import PhaseTables
+from ..physics.rigid_body import _one, body_vector
+from .table import PhaseTables
 
-__all__ = ["PhaseSwimmers", "physical_controls", "shape_velocity_table"]
+__all__ = ["PhaseSwimmers", "shape_velocity_table"]
 
 #: relaxation times τ_k (τ) of the effective control per axis (activity, asymmetry,
 #: viscosity) and of the one that sets the phase speed dφ/dt = 1/T(ũ_φ): the table spec's
@@ -53,7 +52,6 @@ def shape_velocity_table(tables: PhaseTables) -> np.ndarray:
     """W (na, nc, nv, M, 3 axes, 3): head-frame (U_x, U_y, Ω) per unit rate of each normalised
     control at fixed phase, from the decoupled balance A(Γ) applied to ∂Γ/∂ũ_k (central
     differences on the grid, one-sided at its edges; 0 along a one-point axis)."""
-    from ..physics.decoupled import body_vector
     spec = tables.spec
     body = body_vector(spec.params)
     gamma = tables.gamma.astype(np.float64)
@@ -555,7 +553,7 @@ def _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_ph
         ph += 0.5 * h * (f0 + f1)
         ph -= math.floor(ph)
         _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
-        # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
+        # the decoupled model's trapezoid rule on the pose (physics.rigid_body.pose_step)
         th1 = th + 0.5 * h * (before[2] + after[2])
         c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
         x += 0.5 * h * ((c0 * before[0] - s0 * before[1]) + (c1 * after[0] - s1 * after[1]))

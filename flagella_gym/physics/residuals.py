@@ -2,7 +2,7 @@
 
 The compiled BDF kernel calls ``model_residual(model, t, y, yp, r, p)`` instead of taking the
 residual as an argument: numba cannot cache a function that receives another compiled function
-(every new process would recompile the integrator, ~15 s), but it can cache this dispatch.
+(every new process would recompile the integrator), but it can cache this dispatch.
 """
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from . import chemoeh, rd
+from . import chemoeh_dae, rd_dae
 
 __all__ = ["RD", "CHEMOEH", "model_residual", "model_has_jacobian", "model_jacobian",
            "model_relaxation", "model_number"]
 
 RD, CHEMOEH = 0, 1
-_NUMBERS = {rd.residual: RD, chemoeh.residual: CHEMOEH}
+_NUMBERS = {rd_dae.residual: RD, chemoeh_dae.residual: CHEMOEH}
 
 
 @numba.njit(cache=True)
@@ -24,9 +24,9 @@ def model_residual(model: int, t: float, y: np.ndarray, yp: np.ndarray, r: np.nd
                    p: np.ndarray) -> None:
     """F(t, y, y') of model ``model`` (RD or CHEMOEH) written into r."""
     if model == RD:
-        rd.residual(t, y, yp, r, p)
+        rd_dae.residual(t, y, yp, r, p)
     else:
-        chemoeh.residual(t, y, yp, r, p)
+        chemoeh_dae.residual(t, y, yp, r, p)
 
 
 @numba.njit(cache=True)
@@ -42,7 +42,7 @@ def model_jacobian(model: int, t: float, y: np.ndarray, yp: np.ndarray, p: np.nd
     kernel's storage), if it has them written out (RD); False if not (chemoEH), and the
     kernel takes difference quotients."""
     if model == RD:
-        rd.jacobian(t, y, yp, p, uband, fy, fyp)
+        rd_dae.jacobian(t, y, yp, p, uband, fy, fyp)
     return model_has_jacobian(model)
 
 
@@ -52,9 +52,9 @@ def model_relaxation(model: int, y: np.ndarray, p: np.ndarray, out: np.ndarray) 
     0 where the model does not report one) of model ``model``, written into out: the
     stiffness the BDF kernel's error test compares with 1/h."""
     if model == RD:
-        rd.relaxation_rates(y, p, out)
+        rd_dae.relaxation_rates(y, p, out)
     else:
-        chemoeh.relaxation_rates(y, p, out)
+        chemoeh_dae.relaxation_rates(y, p, out)
 
 
 def model_number(residual) -> int:
@@ -63,4 +63,5 @@ def model_number(residual) -> int:
         return _NUMBERS[residual]
     except (KeyError, TypeError):
         raise ValueError("the compiled BDF integrator runs the package's residuals "
-                         "(rd.residual, chemoeh.residual); use integrator='ida' for others") from None
+                         "(rd_dae.residual, chemoeh_dae.residual); use integrator='ida' for "
+                         "others") from None

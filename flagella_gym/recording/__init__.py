@@ -3,7 +3,7 @@
 
 from .episode import RecordEpisode
 from .layout import episode_blueprint, result_blueprint
-from .result import record_result
+from .simulation_result import record_result
 from .vector import VectorRecorder
 
 __all__ = ["RecordEpisode", "VectorRecorder", "record_result", "episode_blueprint",

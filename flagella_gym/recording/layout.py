@@ -74,7 +74,7 @@ def set_times(rec: rr.RecordingStream, step: int, sim_time: float) -> None:
 def log_flagellum(rec: rr.RecordingStream, s: np.ndarray, gamma: np.ndarray,
                   n_plus: np.ndarray, n_minus: np.ndarray) -> None:
     """The head-frame shape and γ, n⁺, n⁻ along s (arrays (m,)) at the current time."""
-    from ..results import head_frame_centreline
+    from ..physics.geometry import head_frame_centreline
     hx, hy = head_frame_centreline(gamma, s)
     rec.log("head_frame/shape", rr.LineStrips2D([flip(np.stack([hx, hy], -1))], radii=0.008))
     for name, values in (("gamma", gamma), ("n_plus", n_plus), ("n_minus", n_minus)):

@@ -2,7 +2,7 @@
 
 A sweep's runs differ 100-fold in cost: a run below the beat's onset relaxes to rest in a few
 hundred steps, while a beating run at μ = 100 and low η resolves a motor front every fraction of
-a period (12–18 s at the paper's 100 τ on this machine, against a mean of 1.9 s).  Dask hands
+a period, at several times the mean cost.  Dask hands
 runs to workers in priority order, so submitting the expensive ones first (longest processing
 time first) keeps one of them from starting last and setting the sweep's wall time alone.
 

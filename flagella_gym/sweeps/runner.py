@@ -74,7 +74,7 @@ def execute(run: Run, store_path: str) -> dict[str, Any]:
 def _write_outputs(store: SweepStore, run: Run, ds, fm) -> None:
     """The run's arrays (if asked for) and its fundamental mode ``fm`` (if it beats)."""
     if run.output == "arrays":
-        from ..results import save
+        from ..simulation.results import save
         atomic_write(store.file("arrays", run.run_id), lambda tmp: save(ds, tmp))
     if ds.attrs["status"] == "completed" and fm is not None and math.isfinite(fm.omega):
         store.write_mode(run.run_id, ds["s"].values, np.asarray(fm.mode),

@@ -36,6 +36,7 @@ else:  # Python 3.10
 
 from ..models import get_model
 from ..parameters import MotorParams, SwimmerParams, check_range
+from .grid import ETA, PAPER_PRESETS, ZETA
 
 __all__ = ["SweepSpec", "Run", "load_spec", "GRID_NAMES", "OUTPUTS"]
 
@@ -137,16 +138,14 @@ class SweepSpec:
 
 
 def _preset(name: str) -> SweepSpec:
-    from ..sweep_grid import _ETA, _ZETA, PAPER_PRESETS
     mu, activities = PAPER_PRESETS[name]
     return SweepSpec("rd", 100.0, {"mu": (mu,), "mu_a": tuple(float(a) for a in activities),
-                                   "eta": tuple(map(float, _ETA)),
-                                   "zeta": tuple(map(float, _ZETA))})
+                                   "eta": tuple(map(float, ETA)),
+                                   "zeta": tuple(map(float, ZETA))})
 
 
 def load_spec(source: str) -> SweepSpec:
     """A preset name (``paper-mu10``, ``paper-mu100``) or the path of a TOML spec."""
-    from ..sweep_grid import PAPER_PRESETS
     if source in PAPER_PRESETS:
         return _preset(source)
     try:

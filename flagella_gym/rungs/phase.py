@@ -1,0 +1,141 @@
+"""The phase rung (``model="phase"``): one phase-reduced swimmer
+(:class:`~flagella_gym.phase.swimmer.PhaseSwimmers` with N = 1) behind the
+:class:`~.protocol.Swimmer` protocol, started from the same draws as the mechanistic rungs; many
+are stepped as arrays by :class:`flagella_gym.envs.phase_vector.PhaseVectorEnv`.
+
+The tables come from :func:`~flagella_gym.phase.cache.tables_for` for the env's base parameters,
+nodes and action spans, with the shipped table's chemoEH viscosity axis
+(:func:`~flagella_gym.phase.table_spec.default_spec`):
+the shipped table where it covers them, a cached one, or a clear error naming the command that
+builds one.  Starting phase k of 16 is the phase of the decoupled base
+cycle's cached snapshot k, so ``reset(seed=s)`` starts the same beat at the same pose on the
+phase, decoupled and chemoEH rungs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models.bodies import rigid_to_lab
+from ..parameters import SwimmerParams
+from ..phase.cache import tables_for
+from ..phase.table_spec import TableSpec, default_spec
+from ..phase.swimmer import PhaseSwimmers
+from ..phase.table import PhaseTables
+from ..physics.geometry import uniform_centreline
+from ..simulation.options import SolverOptions
+
+__all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot"]
+
+
+@dataclass(frozen=True)
+class PhaseSnapshot:
+    """A phase swimmer's state (picklable): the spec of its tables, its parameters, the model's
+    state arrays and its step count."""
+
+    spec: TableSpec
+    params: SwimmerParams
+    state: dict
+    steps: int
+
+
+class PhaseSwimmer:
+    """One phase-reduced swimmer with the env-facing interface of a Simulation."""
+
+    def __init__(self, tables: PhaseTables, params: SwimmerParams):
+        self.tables = tables
+        self._model = PhaseSwimmers(tables, 1)
+        self._s = np.linspace(0.0, 1.0, tables.spec.points)
+        self._nodes = np.arange(tables.spec.points)
+        self.steps = 0
+        self.set_params(params)
+
+    @property
+    def t(self) -> float:
+        return float(self._model.t[0])
+
+    @property
+    def pose(self) -> np.ndarray:
+        return self._model.pose[0].copy()
+
+    def start(self, phase: float, pose: np.ndarray) -> None:
+        """On the current control's cycle at phase φ ∈ [0, 1), base pose (x0, y0, θ0)."""
+        self._model.reset(np.ones(1, bool), np.array([phase]), pose[None, :], self._controls)
+
+    def set_params(self, params: SwimmerParams) -> None:
+        """New controls (μa, Sp, C); ValueError naming the control if the table does not
+        reach it."""
+        controls = np.array([[params.mu_a, params.sp, params.curvature]])
+        self._normalised = self._model.normalise(controls)   # checked once, used each step
+        self._controls, self.params = controls, params
+
+    def try_advance(self, t: float) -> str:
+        self._model.step_normalised(self._normalised, t - self.t)
+        self.steps += 1
+        return ""
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """γ (head frame), n⁺, n⁻ and the lab centreline x, y (m,) of the current beat."""
+        f = {k: v[0] for k, v in self._model.fields(self._nodes).items()}
+        f["x"], f["y"] = uniform_centreline(f["gamma"], self._s[1] - self._s[0])
+        lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
+        return {k: np.asarray(v)[0] for k, v in lab.items()}
+
+    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """γ (head frame), n⁺, n⁻ at nodes ``index`` (K,), each (K,): the table look-up at
+        those nodes only (node by node the same numbers as :meth:`fields`)."""
+        return {k: v[0] for k, v in self._model.fields(index).items()}
+
+    def statistics(self) -> dict:
+        return {"phase_steps": self.steps}
+
+    def snapshot(self) -> PhaseSnapshot:
+        return PhaseSnapshot(self.tables.spec, self.params, self._model.get_state(), self.steps)
+
+    @classmethod
+    def restore(cls, tables: PhaseTables, snapshot: PhaseSnapshot) -> "PhaseSwimmer":
+        """The swimmer ``snapshot`` was taken of (on ``tables``), continuing identically."""
+        swimmer = cls(tables, snapshot.params)
+        swimmer._model.set_state(snapshot.state)
+        swimmer.steps = snapshot.steps
+        return swimmer
+
+
+class PhaseRung:
+    """``model="phase"``: the phase-reduced decoupled swimmer, chemoEH's Sp dependence on its
+    viscosity axis (see the module docstring)."""
+
+    name = "phase"
+    vector_env = "flagella_gym.envs.phase_vector:PhaseVectorEnv"
+
+    def __init__(self):
+        self._tables: dict[str, PhaseTables] = {}
+
+    def tables(self, params: SwimmerParams, options: SolverOptions,
+               spans: tuple[float, float, float]) -> PhaseTables:
+        """The table for an env at ``params``, ``options`` and ``spans`` (activity_span,
+        viscosity_span, max_curvature), with the shipped table's chemoEH viscosity axis
+        (:func:`~flagella_gym.phase.table_spec.default_spec`); StaleTableError (a ValueError)
+        saying what to run if none serves (e.g. a viscosity_span wider than the table's)."""
+        spec = default_spec(params=params, points=options.points, rtol=options.rtol,
+                            activity_span=spans[0], viscosity_span=spans[1],
+                            max_curvature=spans[2])
+        if spec.key() not in self._tables:
+            self._tables[spec.key()] = tables_for(spec)
+        return self._tables[spec.key()]
+
+    def prepare(self, params, options, spans) -> None:
+        self.tables(params, options, spans)
+
+    def start(self, params, options, spans, phase: int, heading: float) -> PhaseSwimmer:
+        tables = self.tables(params, options, spans)
+        swimmer = PhaseSwimmer(tables, params)
+        phi = tables.snapshot_phases(tables.base_index())[phase]
+        swimmer.start(float(phi), np.array([0.0, 0.0, heading]))
+        return swimmer
+
+    def restore(self, snapshot: PhaseSnapshot) -> PhaseSwimmer:
+        tables = self._tables.get(snapshot.spec.key()) or tables_for(snapshot.spec)
+        return PhaseSwimmer.restore(tables, snapshot)
