@@ -13,18 +13,29 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from flagella_gym.parameters import SwimmerParams, preset  # noqa: E402
-from flagella_gym.phase import (REFERENCE, PhaseTables, TableSpec, assemble,  # noqa: E402
-                                build_point)
+from flagella_gym.phase import (  # noqa: E402
+    REFERENCE,
+    PhaseTables,
+    TableSpec,
+    assemble,
+    build_point,
+)
 from flagella_gym.simulation import Snapshot, SolverOptions, simulate_rd  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 
 
+def session_cache(tmp_path_factory) -> Path:
+    """One limit-cycle cache for the whole test session, never the user's own: shared by the
+    session's xdist workers (their base folders sit side by side; the cache's files are
+    written atomically, so a worker reads a cycle whole or computes it itself)."""
+    base = tmp_path_factory.getbasetemp()
+    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "lc-cache"
+
+
 @pytest.fixture(autouse=True)
 def _limit_cycle_cache(tmp_path_factory, monkeypatch):
-    # One limit-cycle cache for the whole test session (computed once per model), never the
-    # user's own cache.
-    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(session_cache(tmp_path_factory)))
 
 
 @pytest.fixture(scope="session")
@@ -90,7 +101,7 @@ VISCOSITY_TABLE = dict(points=31, n_activity=1, n_asymmetry=1, n_viscosity=3, ph
 def small_tables(tmp_path_factory) -> PhaseTables:
     """The :data:`SMALL_TABLE` table, built point by point in the session's cycle cache."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+        mp.setenv("FLAGELLA_GYM_CACHE", str(session_cache(tmp_path_factory)))
         spec = TableSpec(**SMALL_TABLE)
         points = {}
         for i, a in enumerate(spec.axes()[0]):
@@ -103,7 +114,7 @@ def small_tables(tmp_path_factory) -> PhaseTables:
 def viscosity_tables(tmp_path_factory) -> PhaseTables:
     """The :data:`VISCOSITY_TABLE` table, built point by point in the session's cycle cache."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("FLAGELLA_GYM_CACHE", str(tmp_path_factory.getbasetemp() / "lc-cache"))
+        mp.setenv("FLAGELLA_GYM_CACHE", str(session_cache(tmp_path_factory)))
         spec = TableSpec(**VISCOSITY_TABLE)
         points = {(0, 0, k): build_point(spec, 0.0, 0.0, v)
                   for k, v in enumerate(spec.axes()[2])}

@@ -8,13 +8,16 @@ import os
 import numpy as np
 import pytest
 
-from flagella_gym.fitting.linear_response import linear_mode
 from flagella_gym.analysis.waveforms import load_mode
 from flagella_gym.cli import main
+from flagella_gym.fitting.linear_response import linear_mode
 from flagella_gym.parameters import MotorParams
 from flagella_gym.simulation import SolverOptions, simulate_rd
 from flagella_gym.sweeps import SweepSpec, SweepStore
 from flagella_gym.sweeps.runner import execute
+
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("fitting")
 
 # Two stores at the paper's two shear stiffnesses; 100 τ at 31 points gives > 13 periods.
 SPEC_MU10 = SweepSpec("rd", 100.0, {"mu": (10.0,), "mu_a": (1000.0, 1600.0),

@@ -9,10 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from flagella_gym.simulation.limit_cycle import limit_cycle
 from flagella_gym.phase.fidelity_cases import head_of, physical
 from flagella_gym.phase.swimmer import PhaseSwimmers
 from flagella_gym.simulation import Simulation
+from flagella_gym.simulation.limit_cycle import limit_cycle
+
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("phase-tables")
 
 
 def _sensors(points: int, k: int = 8) -> np.ndarray:

@@ -10,9 +10,6 @@ import os
 import numpy as np
 import pytest
 
-from flagella_gym.simulation.limit_cycle import limit_cycle
-from flagella_gym.phase import field_codec
-from flagella_gym.phase.swimmer import PhaseSwimmers
 from flagella_gym.phase import (
     DEFAULT_TABLE,
     FORMAT,
@@ -21,9 +18,15 @@ from flagella_gym.phase import (
     build_tables,
     default_spec,
     default_tables,
+    field_codec,
     load_tables,
 )
+from flagella_gym.phase.swimmer import PhaseSwimmers
 from flagella_gym.simulation import Simulation
+from flagella_gym.simulation.limit_cycle import limit_cycle
+
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("phase-tables")
 
 
 def test_phase_k_over_16_is_the_base_cycles_snapshot_k(small_tables):
@@ -177,7 +180,7 @@ def test_shipped_phase_k_over_16_is_the_decoupled_envs_reset_state_k():
     # (default parameters, 51 nodes, BDF): φ = k/16 is the state the decoupled env resets to.
     if not DEFAULT_TABLE.exists():
         pytest.skip("no shipped table in this checkout")
-    from flagella_gym.envs.swim import SwimEnv   # SwimmerEnv itself is abstract (make_task)
+    from flagella_gym.envs.swim import SwimEnv  # SwimmerEnv itself is abstract (make_task)
     env = SwimEnv(model="decoupled")
     tables = default_tables()
     assert tables.spec.options() == env.options and tables.spec.params == env.base_params

@@ -8,7 +8,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flagella_gym.phase.fidelity_cases import constant_case
 from flagella_gym.phase import (
     DEFAULT_TABLE,
     StaleTableError,
@@ -20,6 +19,10 @@ from flagella_gym.phase import (
     load_tables,
     tables_for,
 )
+from flagella_gym.phase.fidelity_cases import constant_case
+
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("phase-tables")
 
 
 

@@ -8,6 +8,9 @@ from flagella_gym.analysis.summary import mode_of
 from flagella_gym.parameters import MotorParams, preset
 from flagella_gym.simulation import SolverOptions, simulate_rd
 
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("fitted-runs")
+
 
 @pytest.mark.parametrize("name", ["bull-sperm", "wild-type", "mbo2"])
 def test_fitted_sets_reach_a_limit_cycle(fitted_runs, name):

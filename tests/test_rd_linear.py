@@ -15,6 +15,9 @@ from flagella_gym.physics.stability import (
 )
 from flagella_gym.simulation import SolverOptions, simulate_rd
 
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("rd-linear")
+
 MU, ETA, ZETA = 100.0, 0.14, 0.3
 
 

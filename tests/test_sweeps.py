@@ -11,19 +11,22 @@ import time
 import numpy as np
 import pytest
 
-from flagella_gym.fitting.sweep_fit import fit
 from flagella_gym.analysis.waveforms import (
     ModeData,
     beat_plane_projection,
     centreline_angles,
     load_mode,
 )
+from flagella_gym.fitting.sweep_fit import fit
 from flagella_gym.parameters import MotorParams
-from flagella_gym.simulation.results import head_frame_centreline
 from flagella_gym.simulation import SolverOptions, simulate_rd
+from flagella_gym.simulation.results import head_frame_centreline
 from flagella_gym.sweeps import SweepSpec, SweepStore, load_spec, run_sweep
 from flagella_gym.sweeps.runner import execute
 from flagella_gym.sweeps.spec import Run
+
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("sweeps")
 
 SPEC_TOML = """
 model = "rd"

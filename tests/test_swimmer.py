@@ -14,6 +14,9 @@ from flagella_gym.physics.rigid_body import rigid_body_velocity, rigid_body_velo
 from flagella_gym.physics.stability import activity_for_epsilon
 from flagella_gym.simulation import Simulation, simulate
 
+#: the tests sharing this module's fixtures run on one xdist worker (./run test)
+pytestmark = pytest.mark.xdist_group("bull-swimmers")
+
 
 def test_chemoeh_beat_equals_rd_in_the_decoupling_region(bull_swimmers):
     ds = bull_swimmers["chemoeh", 0.0]
