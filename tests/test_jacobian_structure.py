@@ -72,8 +72,8 @@ def test_grouped_jacobian_equals_the_column_by_column_one(model, state, beating)
     for name, plan in plans.items():
         fy, fyp = np.zeros_like(s.state.fy), np.zeros_like(s.state.fyp)
         cnt = np.zeros_like(s.state.cnt)
-        kernel._jacobian(s.config.model, s.params, 0.0, y, yp, r0, 1e-6, scale, s.uband, plan,
-                         fy, fyp, cnt, np.empty((4, n)))
+        kernel._difference_jacobian(s.config.model, s.params, 0.0, y, yp, r0, 1e-6, scale,
+                                    s.uband, plan, fy, fyp, cnt, np.empty((4, n)))
         out[name] = (fy, fyp, cnt[kernel.C_RES])
     np.testing.assert_array_equal(out["grouped"][0], out["lone"][0])
     np.testing.assert_array_equal(out["grouped"][1], out["lone"][1])

@@ -14,8 +14,8 @@ Where the step size collapses to the time resolution -- a motor team detaching a
 and resumes after it.  So the compiled path is as robust as IDA;
 ``statistics()["ida_fallbacks"]`` counts the hand-overs.  With stiff decay (``stiff_kh``,
 :data:`STIFF_KH` by default; see :func:`.bdf_kernel._step`) most such runaways are passed by
-the BDF itself (none at the bull-sperm set in 20 τ, RD and chemoEH, against 6 each without);
-the hand-over remains for what it cannot pass (states at the detachment exponent's cap).
+the BDF itself; the hand-over remains for what it cannot pass (states at the detachment
+exponent's cap; docs/model.md §7.5).
 With stiff decay a collapse is first answered by a fresh BDF start at the last accepted step
 (:meth:`BDFSolver._restart_fresh`; ``fresh_restarts``); the window opens only if BDF collapses
 again there.  Where IDA in turn stops inside its window after making progress, BDF takes over
@@ -233,7 +233,7 @@ class BDFSolver(OutputState):
         accepting a step, the IDA window opens there.  The decision depends on the accepted
         steps alone, so chunked and one-piece runs stay identical.
         """
-        t_int = float(self.state.sc[kernel.S_T])
+        t_int = float(self.state.sc[0][kernel.S_T])
         if self.config.stiff_kh <= 0.0 or self._fresh_at == t_int:
             return False
         self._fresh_at = t_int
@@ -244,7 +244,7 @@ class BDFSolver(OutputState):
 
     def _last_accepted(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(t, y (n,), y' (n,)) at the last accepted step, from the step polynomial."""
-        t_int = float(self.state.sc[kernel.S_T])
+        t_int = float(self.state.sc[0][kernel.S_T])
         y, yp = np.empty_like(self._y), np.empty_like(self._y)
         kernel.interpolate(self.state.D, self.state.sc, t_int, y, yp)
         return t_int, y, yp
@@ -341,7 +341,8 @@ class BDFSolver(OutputState):
     def finish(self, status: int, t: float) -> None:
         """Take over the output of a kernel call to ``t``."""
         if status != kernel.OK:
-            raise SolverFailure(kernel.STATUS_MESSAGES[status], float(self.state.sc[kernel.S_T]))
+            raise SolverFailure(kernel.STATUS_MESSAGES[status],
+                                float(self.state.sc[0][kernel.S_T]))
         self._y[:] = self._y_next
         self._yp[:] = self._yp_next
         self.t = float(t)
@@ -372,8 +373,8 @@ class BDFSolver(OutputState):
             array[...] = 0
         st.D[0] = y
         st.D[1] = yp
-        st.sc[kernel.S_T] = t
-        st.sc[kernel.S_START] = 1.0
+        st.sc[0][kernel.S_T] = t
+        st.sc[0][kernel.S_START] = True
         self.pending_status = 0
         self._ida_until = self._window_start = None
         return y

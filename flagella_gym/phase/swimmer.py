@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -308,25 +309,30 @@ class PhaseSwimmers:
         """Advance the swimmers in ``group`` (N,) bool (``everyone``: all of them) by ``dt`` τ
         at normalised controls u."""
         nsub = max(1, int(math.ceil(dt / self.substep - 1e-9)))
-        constants = (self.relaxation, self.phase_relaxation, self._vel, self._aux, self._shape)
+        table = self._table()
         if everyone or group.all():
-            args = (self.pose, self.phase, self.effective, self.effective_phase, u, dt, nsub,
-                    *constants)
+            args = (SwimmerState(self.pose, self.phase, self.effective, self.effective_phase),
+                    u, dt, nsub, table)
             if self.parallel:
                 _serial_first(_step_parallel, _step, args)
             self._kernel(*args)
             self.t += dt
             return
         idx = np.flatnonzero(group)
-        pose, phase = self.pose[idx], self.phase[idx]
-        effective, effective_phase = self.effective[idx], self.effective_phase[idx]
-        args = (pose, phase, effective, effective_phase, u[idx], dt, nsub, *constants)
+        state = SwimmerState(self.pose[idx], self.phase[idx], self.effective[idx],
+                             self.effective_phase[idx])
+        args = (state, u[idx], dt, nsub, table)
         if self.parallel:
             _serial_first(_step_parallel, _step, args)
         self._kernel(*args)
-        self.pose[idx], self.phase[idx] = pose, phase
-        self.effective[idx], self.effective_phase[idx] = effective, effective_phase
+        self.pose[idx], self.phase[idx] = state.pose, state.phase
+        self.effective[idx], self.effective_phase[idx] = state.effective, state.effective_phase
         self.t[idx] += dt
+
+    def _table(self) -> "PhaseTable":
+        """The compiled kernels' view of the tables and relaxation times."""
+        return PhaseTable(self._vel, self._aux, self._shape, self.relaxation,
+                          self.phase_relaxation)
 
     def fields(self, sensor_index: np.ndarray,
                rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -350,8 +356,8 @@ class PhaseSwimmers:
         """Head-frame (U_x, U_y, Ω) (N, 3) now, with ``controls`` (N, 3) applied."""
         u = self.normalise(controls)
         out = np.empty((self.n, 3))
-        _velocity_all(self.phase, self.effective, self.effective_phase, u, self.relaxation,
-                      self.phase_relaxation, self._vel, self._aux, self._shape, out)
+        _velocity_all(SwimmerState(self.pose, self.phase, self.effective, self.effective_phase),
+                      u, self._table(), out)
         return out
 
     def __getstate__(self) -> dict:
@@ -379,6 +385,54 @@ class PhaseSwimmers:
 
 
 # -- compiled kernels ----------------------------------------------------------------------
+class PhaseTable(NamedTuple):
+    """What the stepping kernels read, the same for all swimmers (na × nc × nv control grid,
+    M' phase samples): ``vel`` (na, nc, nv, M', 12) -- V_cycle (3) then W (3 × 3) per grid
+    point and phase --, ``aux`` (na, nc, nv, 5) -- isochron offset o, ∂o/∂(a, c, v),
+    frequency 1/T --, the grid ``shape`` (3,) int64, and the relaxation times ``tau``,
+    ``tau_phase`` (3,) τ of the effective controls."""
+
+    vel: np.ndarray
+    aux: np.ndarray
+    shape: np.ndarray
+    tau: np.ndarray
+    tau_phase: np.ndarray
+
+
+class SwimmerState(NamedTuple):
+    """The state of N swimmers, updated in place by the stepping kernels: base ``pose``
+    (N, 3) = (x0, y0, θ0), beat ``phase`` (N,) ∈ [0, 1), effective controls ``effective`` and
+    ``effective_phase`` (N, 3) (normalised grid coordinates)."""
+
+    pose: np.ndarray
+    phase: np.ndarray
+    effective: np.ndarray
+    effective_phase: np.ndarray
+
+
+class SubSteps(NamedTuple):
+    """``nsub`` sub-steps of ``h`` τ, over which an effective control's distance to its
+    target shrinks by the factors ``decay`` = e^{−h/τ}, ``decay_phase`` = e^{−h/τ_φ} (3,)."""
+
+    h: float
+    nsub: int
+    decay: np.ndarray
+    decay_phase: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """One thread's scratch: an interpolated ``vel`` row ``buf`` (12,) and ``aux`` row
+    ``abuf`` (5,), the velocities ``before`` and ``after`` a sub-step (3,), and the effective
+    controls ``ue``, ``up`` (3,) of the swimmer being stepped."""
+
+    buf: np.ndarray
+    abuf: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    ue: np.ndarray
+    up: np.ndarray
+
+
 @numba.njit(cache=True, inline="always")
 def _axis(x, n):
     """Lower index and weight of grid coordinate x ∈ [-1, 1] on an n-point axis."""
@@ -488,10 +542,22 @@ def _freq_at(aux, u, shape):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma: no cover
+def _scratch(table):  # pragma: no cover - compiled
+    """A :class:`Scratch` for lookups in ``table``."""
+    return Scratch(np.empty(table.vel.shape[4]), np.empty(table.aux.shape[3]), np.empty(3),
+                   np.empty(3), np.empty(3), np.empty(3))
+
+
+@numba.njit(cache=True)
+def _body(vel, aux, shape, tau, phase, ueff, uphase, u, buf, abuf, v):  # pragma: no cover
     """Head-frame velocity v (3,) of a swimmer at phase φ, shape control ueff, phase-speed
-    control uphase, target control u.  The shape is Γ(ψ, ũ) with ψ = φ + o(ũ) (o: isochron
-    offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k."""
+    control uphase, target control u (3,) each, from the lookup arrays of a
+    :class:`PhaseTable` (``buf``, ``abuf``: a :class:`Scratch`'s).  The shape is Γ(ψ, ũ) with
+    ψ = φ + o(ũ) (o: isochron offset), so γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇ and
+    V = T(ũ) V_cycle(ψ, ũ) ψ̇ + Σ W_k ũ̇_k.
+
+    Arrays rather than the NamedTuples: it runs once per sub-step and swimmer, and each array
+    read from a NamedTuple argument costs a reference count (a few per cent of the step)."""
     _grid_interp(aux, ueff, shape, abuf)
     psi = phase + abuf[0]
     psi -= math.floor(psi)
@@ -514,47 +580,63 @@ def _body(vel, aux, phase, ueff, uphase, u, tau, shape, buf, abuf, v):  # pragma
 _CHUNKS = 64
 
 
-def _step_impl(pose, phase, ueff, uphase, u, dt, nsub, tau, tau_phase, vel, aux,
-               shape):  # pragma: no cover
+def _step_impl(state, u, dt, nsub, table):  # pragma: no cover
+    """Advance the swimmers of :class:`SwimmerState` ``state`` by ``dt`` τ in ``nsub``
+    sub-steps at target controls u (N, 3), looking up :class:`PhaseTable` ``table``; in
+    chunks of swimmers, in parallel under ``parallel=True``.  Swimmers never share state, so
+    the result depends neither on the thread count nor on the chunking."""
     h = dt / nsub
-    decay = np.exp(-h / tau)
-    decay_phase = np.exp(-h / tau_phase)
+    decay = np.exp(-h / table.tau)
+    decay_phase = np.exp(-h / table.tau_phase)
+    # A parallel loop's body can use arrays and numbers from outside it, not tuples: take the
+    # arrays out here, and gather the NamedTuples again inside the loop.
+    pose, phase, ueff, uphase = state.pose, state.phase, state.effective, state.effective_phase
+    vel, aux, shape = table.vel, table.aux, table.shape
+    tau, tau_phase = table.tau, table.tau_phase
     total = pose.shape[0]
     chunks = min(total, _CHUNKS)
     for chunk in numba.prange(chunks):
-        # scratch per chunk of swimmers (thread-local under prange, allocated once per chunk,
-        # not per swimmer); swimmers never share state, so the result depends neither on the
-        # thread count nor on the chunking
-        buf = np.empty(vel.shape[4])
-        abuf = np.empty(aux.shape[3])
-        before = np.empty(3)
-        after = np.empty(3)
-        ue = np.empty(3)
-        up = np.empty(3)
-        for n in range(chunk * total // chunks, (chunk + 1) * total // chunks):
-            _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_phase,
-                          vel, aux, shape, buf, abuf, before, after, ue, up)
+        _step_chunk(SwimmerState(pose, phase, ueff, uphase), u,
+                    SubSteps(h, nsub, decay, decay_phase),
+                    PhaseTable(vel, aux, shape, tau, tau_phase),
+                    chunk * total // chunks, (chunk + 1) * total // chunks)
+
+
+@numba.njit(cache=True)
+def _step_chunk(state, u, sub, table, first, last):  # pragma: no cover
+    """Advance swimmers ``first`` … ``last`` − 1 of ``state`` by the :class:`SubSteps`
+    ``sub`` at target controls u (N, 3).  The scratch is allocated once per chunk (one
+    thread's under prange), not per swimmer."""
+    scratch = _scratch(table)
+    for n in range(first, last):
+        _step_swimmer(n, state, u, sub, table, scratch)
 
 
 @numba.njit(cache=True, inline="always")
-def _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_phase, vel, aux,
-                  shape, buf, abuf, before, after, ue, up):  # pragma: no cover
-    """Advance swimmer n by nsub sub-steps of h τ (scratch arrays given)."""
-    ue[:] = ueff[n]
-    up[:] = uphase[n]
+def _step_swimmer(n, state, u, sub, table, scratch):  # pragma: no cover
+    """Advance swimmer n of ``state`` by the :class:`SubSteps` ``sub`` at target control
+    u[n] (3,): the effective controls relax exactly (exponential decay), the phase and the
+    pose by the trapezoid rule."""
+    vel, aux, shape, tau = table.vel, table.aux, table.shape, table.tau
+    h, decay, decay_phase = sub.h, sub.decay, sub.decay_phase
+    buf, abuf, before, after = scratch.buf, scratch.abuf, scratch.before, scratch.after
+    ue, up = scratch.ue, scratch.up
+    pose = state.pose
+    ue[:] = state.effective[n]
+    up[:] = state.effective_phase[n]
     un = u[n]
-    ph = phase[n]
+    ph = state.phase[n]
     x, y, th = pose[n, 0], pose[n, 1], pose[n, 2]
-    _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, before)
+    _body(vel, aux, shape, tau, ph, ue, up, un, buf, abuf, before)
     f0 = _freq_at(aux, up, shape)
-    for _ in range(nsub):
+    for _ in range(sub.nsub):
         for k in range(3):
             ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
             up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
         f1 = _freq_at(aux, up, shape)
         ph += 0.5 * h * (f0 + f1)
         ph -= math.floor(ph)
-        _body(vel, aux, ph, ue, up, un, tau, shape, buf, abuf, after)
+        _body(vel, aux, shape, tau, ph, ue, up, un, buf, abuf, after)
         # the decoupled model's trapezoid rule on the pose (physics.decoupled.pose_step)
         th1 = th + 0.5 * h * (before[2] + after[2])
         c0, s0, c1, s1 = math.cos(th), math.sin(th), math.cos(th1), math.sin(th1)
@@ -565,9 +647,9 @@ def _step_swimmer(n, pose, phase, ueff, uphase, u, h, nsub, tau, decay, decay_ph
         for r in range(3):
             before[r] = after[r]
     pose[n, 0], pose[n, 1], pose[n, 2] = x, y, th
-    phase[n] = ph
-    ueff[n] = ue
-    uphase[n] = up
+    state.phase[n] = ph
+    state.effective[n] = ue
+    state.effective_phase[n] = up
 
 
 _step = numba.njit(cache=True)(_step_impl)
@@ -575,13 +657,14 @@ _step_parallel = numba.njit(cache=True, parallel=True)(_step_impl)
 
 
 @numba.njit(cache=True)
-def _velocity_all(phase, ueff, uphase, u, tau, tau_phase, vel, aux, shape,
-                  out):  # pragma: no cover
-    buf = np.empty(vel.shape[4])
-    abuf = np.empty(aux.shape[3])
-    v = np.empty(3)
-    for n in range(phase.shape[0]):
-        _body(vel, aux, phase[n], ueff[n], uphase[n], u[n], tau, shape, buf, abuf, v)
+def _velocity_all(state, u, table, out):  # pragma: no cover
+    """Head-frame velocities out (N, 3) of the swimmers of ``state`` at target controls
+    u (N, 3)."""
+    scratch = _scratch(table)
+    v = scratch.after
+    for n in range(state.phase.shape[0]):
+        _body(table.vel, table.aux, table.shape, table.tau, state.phase[n], state.effective[n],
+              state.effective_phase[n], u[n], scratch.buf, scratch.abuf, v)
         out[n] = v
 
 
