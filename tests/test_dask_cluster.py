@@ -17,10 +17,10 @@ from flagella_gym.sweeps.runner import execute
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(flagella_gym.__file__)))
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")
-# 16 runs of about a second each: long enough for the kill to land mid-sweep.
+# 16 runs of about half a second each: long enough for the kill to land mid-sweep.
 SPEC_TOML = """
 model = "rd"
-t_end = 40.0
+t_end = 20.0
 points = 101
 save_every = 0.02
 [grid]

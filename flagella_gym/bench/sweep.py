@@ -46,9 +46,9 @@ __all__ = ["run_sweep_bench", "early_stop_effect", "speedup_bound", "SWEEP_BENCH
 TARGET_MINUTES = 30.0
 TARGET_SPEEDUP = 1.7
 
-#: Runs per measurement.  The grid's costs differ 50-fold: in the 16 runs of seed 0 one run
-#: (μa = 10⁴, η = 0.06) is 53 % of the worker time, which caps 2 workers at 1.87× however they
-#: are scheduled; in 48 runs the longest is 22 % and the cap is 2 (a full sweep's case).
+#: Runs per measurement.  The grid's costs differ 50-fold: in a small sample one run can be
+#: half of the worker time, which caps 2 workers below 2× however they are scheduled
+#: (:func:`speedup_bound`); in 48 runs no run dominates, as in a full sweep.
 SWEEP_BENCH_SAMPLE = 48
 
 

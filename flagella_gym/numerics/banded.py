@@ -11,7 +11,7 @@ the fill-in pivoting creates.  After :func:`band_factor` the diagonal entries ho
 (a division on the solve's critical path costs more than the rest of its row).
 
 Pivoting.  A row interchange lets U fill up to kl + ku super-diagonals; a long enough run of
-interchanges fills every later column, and the solve then does ~1.7× the work.  So, as sparse
+interchanges fills every later column, and the solve then does more work.  So, as sparse
 direct solvers do (the threshold u = 0.01 is HSL MA48's default), the diagonal is kept as the
 pivot unless it is below ``PIVOT_THRESHOLD`` times the largest entry below it; the growth of
 the factors stays bounded by (1 + 1/u) per step.  ``piv[1, j]`` records the first row of

@@ -83,7 +83,7 @@ class BDFSolver(OutputState):
     unknowns kept ≥ 0, and the steps allowed per :meth:`advance`.  The Jacobian's column
     groups come from the residual's structure (:func:`~.sparsity.jacobian_plan`), probed at
     ``structure_params`` (default ``params``; pass a set with every coupling on, see
-    :meth:`flagella_gym.models.ModelAdapter.structure_params`).  ``stiff_kh``: the stiff-decay
+    :meth:`flagella_gym.models.protocol.Model.structure_params`).  ``stiff_kh``: the stiff-decay
     threshold (default :data:`STIFF_KH`; 0 = off).
     """
 
@@ -228,8 +228,8 @@ class BDFSolver(OutputState):
         A collapse right after a jump of the controls is often the step history's, not the
         solution's: the differences still describe the state before the jump, and the
         restarted BDF, with stiff decay and its floored first step, passes where IDA would
-        spend thousands of steps (bang-bang actions at the widest spans: 52 against 30 env
-        steps/s, docs/wellposedness.md).  Only once per time: if BDF collapses again before
+        spend thousands of steps (bang-bang actions at the widest spans,
+        docs/wellposedness.md).  Only once per time: if BDF collapses again before
         accepting a step, the IDA window opens there.  The decision depends on the accepted
         steps alone, so chunked and one-piece runs stay identical.
         """
