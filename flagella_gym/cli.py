@@ -11,7 +11,7 @@ import json
 import math
 import os
 import sys
-from typing import Sequence
+from typing import Callable, Sequence
 
 __all__ = ["main"]
 
@@ -100,9 +100,8 @@ def _model_params(args: argparse.Namespace):
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .analysis import summarize
     from .analysis.swimming import swimming_measures
-    from .figures.beats import plot_result
-    from .simulation.results import save
     from .simulation import SolverOptions, simulate
+    from .simulation.results import save
     params = _model_params(args)
     options = SolverOptions(**_declared_values(args, SolverOptions))
     ds = simulate(args.model, params, args.t_end, options=options, save_every=args.save_every)
@@ -113,6 +112,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         save(ds, args.out)
         summary["out"] = os.path.abspath(args.out)
     if args.plot:
+        from .figures.beats import plot_result
         plot_result(ds, args.plot)
         summary["plot"] = os.path.abspath(args.plot)
     if args.rerun:
@@ -181,13 +181,21 @@ def _cmd_bench_report(args: argparse.Namespace) -> int:
 def _cmd_bench_swimmer(args: argparse.Namespace) -> int:
     from .bench.swimmer import run_swimmer_bench
     return _bench_done("swimmer", run_swimmer_bench(
-        t_end=args.t_end, log=(lambda *_: None) if args.json else print), args)
+        t_end=args.t_end, repeats=args.repeats, log=(lambda *_: None) if args.json else print),
+        args)
 
 
 def _cmd_bench_env(args: argparse.Namespace) -> int:
     from .bench.env import run_env_bench
     return _bench_done("env", run_env_bench(
-        steps=args.steps, log=(lambda *_: None) if args.json else print), args)
+        steps=args.steps, repeats=args.repeats, log=(lambda *_: None) if args.json else print),
+        args)
+
+
+def _cmd_bench_cli(args: argparse.Namespace) -> int:
+    from .bench.cli_startup import run_cli_bench
+    return _bench_done("cli", run_cli_bench(
+        repeats=args.repeats, log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -412,9 +420,7 @@ def _cmd_wellposedness(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_wellposedness_parser(sub) -> None:
-    w = sub.add_parser("wellposedness", help="map where the mechanistic models are well posed "
-                       "and affordable over the env controls (sweep + bang-bang stress)")
+def _wellposedness_args(w: argparse.ArgumentParser) -> None:
     w.add_argument("--store", required=True, help="folder for the sweeps and stress cases "
                    "(a rerun resumes)")
     w.add_argument("--out", default="wellposedness.json", help="the map's JSON")
@@ -422,16 +428,13 @@ def _add_wellposedness_parser(sub) -> None:
     w.add_argument("--models", nargs="+", choices=("decoupled", "chemoeh"),
                    default=["decoupled", "chemoeh"])
     w.add_argument("--workers", type=int, default=1, help="sweep workers")
-    w.add_argument("--json", action="store_true", help="print only the JSON summary")
+    _add_json(w, "summary")
     w.set_defaults(func=_cmd_wellposedness)
 
 
-def _add_phase_parsers(sub, bench_kinds) -> None:
-    """``phase-tables`` and ``bench fidelity`` / ``bench phase`` (kept apart from the rest)."""
+def _phase_tables_args(pt: argparse.ArgumentParser) -> None:
     from .phase.table_spec import default_spec
     d = default_spec()   # the defaults build the shipped table
-    pt = sub.add_parser("phase-tables", help="build the phase model's limit-cycle tables "
-                        "(Dask, resumable per grid point)")
     pt.add_argument("--store", required=True, help="sweep store folder (resumes if present)")
     pt.add_argument("--out", help="table file (.npz; default: the cache folder)")
     pt.add_argument("--ship", action="store_true", help="write the package's shipped table")
@@ -447,12 +450,15 @@ def _add_phase_parsers(sub, bench_kinds) -> None:
     pt.add_argument("--workers", type=int, default=1, help="worker processes")
     pt.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     pt.add_argument("--no-progress", action="store_true")
-    pt.add_argument("--json", action="store_true", help="print only the JSON summary")
+    _add_json(pt, "summary")
     pt.set_defaults(func=_cmd_phase_tables)
 
+
+def _add_phase_bench_args(bench_kinds) -> None:
+    """``bench fidelity`` and ``bench phase``: the phase rung's benches."""
     bf = bench_kinds.add_parser("fidelity", help="phase model vs the decoupled (and chemoEH) "
                                 "model: constant controls off the grid, random sequences")
-    bf.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(bf)
     _add_save(bf)
     bf.add_argument("--sequences", type=int, default=20, help="random control sequences")
     bf.add_argument("--hold", type=float, default=2.0, help="τ each control is held")
@@ -466,7 +472,7 @@ def _add_phase_parsers(sub, bench_kinds) -> None:
     bf.set_defaults(func=_cmd_bench_fidelity)
     bp = bench_kinds.add_parser("phase", help="phase model steps/s at N = 1 and N swimmers vs "
                                 "the decoupled model")
-    bp.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(bp)
     _add_save(bp)
     bp.add_argument("--swimmers", type=int, default=1024)
     bp.add_argument("--dt", type=float, default=0.5, help="τ per step (control interval)")
@@ -480,12 +486,19 @@ def _add_save(p: argparse.ArgumentParser) -> None:
                         "`bench report` (default folder docs/benchmarks)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from .models import get_model, model_names
-    parser = argparse.ArgumentParser(prog="flagella-gym", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+def _add_repeats(p: argparse.ArgumentParser, default: int, what: str) -> None:
+    p.add_argument("--repeats", type=int, default=default, help=what)
 
-    sim = sub.add_parser("simulate", help="simulate a model and print a JSON summary")
+
+def _add_json(p: argparse.ArgumentParser, what: str = "report") -> None:
+    p.add_argument("--json", action="store_true", help=f"print only the JSON {what}")
+
+
+# -- one function per command: the arguments it takes ---------------------------------------
+# A command's arguments are built only when that command runs (build_parser): the top-level
+# help and every other command then start without importing the models, numba or xarray.
+def _simulate_args(sim: argparse.ArgumentParser) -> None:
+    from .models import get_model, model_names
     sim_models = sim.add_subparsers(dest="model", required=True)
     for name in model_names():
         model = get_model(name)
@@ -494,10 +507,11 @@ def build_parser() -> argparse.ArgumentParser:
         _add_run_args(model_parser)
         model_parser.set_defaults(func=_cmd_simulate)
 
-    bench = sub.add_parser("bench", help="benchmarks against in-run baselines")
+
+def _bench_args(bench: argparse.ArgumentParser) -> None:
     bench_kinds = bench.add_subparsers(dest="kind", required=True)
     brd = bench_kinds.add_parser("rd", help="RD solver (BDF and IDA) vs the notebook formulation")
-    brd.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(brd)
     _add_save(brd)
     brd.add_argument("--sample", type=int, default=10, help="paper-grid runs to sample")
     brd.add_argument("--seed", type=int, default=0)
@@ -506,18 +520,20 @@ def build_parser() -> argparse.ArgumentParser:
                      help="wall-clock seconds a baseline grid run may take")
     brd.set_defaults(func=_cmd_bench)
     bsw = bench_kinds.add_parser("swimmer", help="chemoEH, decoupled and RD cost of one run")
-    bsw.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(bsw)
     _add_save(bsw)
     bsw.add_argument("--t-end", type=float, default=60.0)
+    _add_repeats(bsw, 5, "interleaved rounds of the three models on BDF (medians reported)")
     bsw.set_defaults(func=_cmd_bench_swimmer)
     benv = bench_kinds.add_parser("env", help="env steps/s and overhead over the raw solver")
-    benv.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(benv)
     _add_save(benv)
     benv.add_argument("--steps", type=int, default=100)
+    _add_repeats(benv, 3, "interleaved env and raw-solver runs per model (median reported)")
     benv.set_defaults(func=_cmd_bench_env)
 
     bsweep = bench_kinds.add_parser("sweep", help="paper-grid sample on Dask, 1 and 2 workers")
-    bsweep.add_argument("--json", action="store_true", help="print only the JSON report")
+    _add_json(bsweep)
     _add_save(bsweep)
     bsweep.add_argument("--sample", type=int, default=None,
                         help="paper-grid runs per measurement (default 48: in a smaller sample "
@@ -528,6 +544,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "(cost ratio, R² of the modes against 100 τ; key early_stop)")
     bsweep.set_defaults(func=_cmd_bench_sweep)
 
+    bcli = bench_kinds.add_parser("cli", help="start-up cost of the command line: --help, a "
+                                  "0.1 τ simulate, import flagella_gym (fresh processes)")
+    _add_json(bcli)
+    _add_save(bcli)
+    _add_repeats(bcli, 5, "fresh processes per command, interleaved (median reported)")
+    bcli.set_defaults(func=_cmd_bench_cli)
+
+    _add_phase_bench_args(bench_kinds)
+
     brep = bench_kinds.add_parser("report", help="write the benchmarks page from the results "
                                   "the benches saved with --save")
     brep.add_argument("--out", default=os.path.join("docs", "benchmarks.md"),
@@ -536,7 +561,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="folder of saved results (default docs/benchmarks)")
     brep.set_defaults(func=_cmd_bench_report)
 
-    sweep = sub.add_parser("sweep", help="a parameter grid on Dask, resumable")
+
+def _sweep_args(sweep: argparse.ArgumentParser) -> None:
     sweep.add_argument("spec", help="TOML spec, or a preset: paper-mu10, paper-mu100")
     sweep.add_argument("--out", required=True, help="store folder (resumes if present)")
     sweep.add_argument("--workers", type=int, default=os.cpu_count() or 1,
@@ -547,33 +573,36 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--no-progress", action="store_true")
     sweep.set_defaults(func=_cmd_sweep)
 
-    plot = sub.add_parser("plot", help="kymographs and beat cycle of a saved result")
+
+def _plot_args(plot: argparse.ArgumentParser) -> None:
     plot.add_argument("result", help="netCDF file written by simulate --out")
     plot.add_argument("--out", required=True, help="PNG to write")
     plot.set_defaults(func=_cmd_plot)
 
-    params = sub.add_parser("parameters", help="every declared parameter: meaning, unit, valid "
-                            "range, default (Markdown; docs/parameters.md is its output)")
+
+def _parameters_args(params: argparse.ArgumentParser) -> None:
     params.set_defaults(func=_cmd_parameters)
 
-    view = sub.add_parser("view", help="open a .rrd recording in the rerun viewer")
+
+def _view_args(view: argparse.ArgumentParser) -> None:
     view.add_argument("file", help=".rrd file written by simulate --rerun, demo or RecordEpisode")
     view.set_defaults(func=_cmd_view)
 
-    fitp = sub.add_parser("fit", help="fit measured beats: RD (rank sweeps by R², refine) or "
-                          "a linear response model; one cell or a table of several")
+
+def _fit_command_args(fitp: argparse.ArgumentParser) -> None:
     _add_fit_args(fitp)
     fitp.add_argument("--model", choices=("rd", "linear-sliding", "linear-curvature"),
                       default="rd", help="RD sweep fit (default) or a linear response model "
                       "(Sartori et al. 2016; docs/linear-models.md)")
     fitp.set_defaults(func=_cmd_fit)
 
-    cmp_ = sub.add_parser("compare", help="RD vs linear sliding and curvature control: "
-                          "mean ± sd of R² over cells (paper Fig. 7)")
+
+def _compare_args(cmp_: argparse.ArgumentParser) -> None:
     _add_fit_args(cmp_, sweep_required=True)
     cmp_.set_defaults(func=_cmd_compare)
 
-    tr = sub.add_parser("train", help="train an SB3 agent (PPO by default) on Chemotaxis-v0")
+
+def _train_args(tr: argparse.ArgumentParser) -> None:
     tr.add_argument("--out", default="runs/chemotaxis-ppo", help="run folder (resumes if present)")
     tr.add_argument("--config", default="shipped", metavar="RECIPE",
                     help="a recipe file in rl-zoo3's layout (agents/*.yml), or 'shipped' (the "
@@ -592,7 +621,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
 
-    ev = sub.add_parser("evaluate", help="shipped policy vs scripted vs random, same seeds")
+
+def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.add_argument("--episodes", type=int, default=50)
     ev.add_argument("--seed", type=int, default=10_000, help="first seed (held out: training "
                     "uses seeds below 10000)")
@@ -601,24 +631,63 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
     ev.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ev.add_argument("--plot", help="write a PNG of the comparison")
-    ev.add_argument("--json", action="store_true", help="print only the JSON table")
+    _add_json(ev, "table")
     _add_save(ev)
     ev.set_defaults(func=_cmd_evaluate)
 
-    demo = sub.add_parser("demo", help="the main job: a recorded, drawn chemotaxis episode")
+
+def _demo_args(demo: argparse.ArgumentParser) -> None:
     demo.add_argument("--out", default="demo-output", help="folder for the outputs")
     demo.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
     demo.add_argument("--seed", type=int, default=10_000)
     demo.set_defaults(func=_cmd_demo)
-    _add_phase_parsers(sub, bench_kinds)
-    _add_wellposedness_parser(sub)
+
+
+#: Every command: (name, one-line help, the function that adds its arguments).
+COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None]], ...] = (
+    ("simulate", "simulate a model and print a JSON summary", _simulate_args),
+    ("bench", "benchmarks against in-run baselines", _bench_args),
+    ("sweep", "a parameter grid on Dask, resumable", _sweep_args),
+    ("plot", "kymographs and beat cycle of a saved result", _plot_args),
+    ("parameters", "every declared parameter: meaning, unit, valid range, default (Markdown; "
+     "docs/parameters.md is its output)", _parameters_args),
+    ("view", "open a .rrd recording in the rerun viewer", _view_args),
+    ("fit", "fit measured beats: RD (rank sweeps by R², refine) or a linear response model; "
+     "one cell or a table of several", _fit_command_args),
+    ("compare", "RD vs linear sliding and curvature control: mean ± sd of R² over cells "
+     "(paper Fig. 7)", _compare_args),
+    ("train", "train an SB3 agent (PPO by default) on Chemotaxis-v0", _train_args),
+    ("evaluate", "shipped policy vs scripted vs random, same seeds", _evaluate_args),
+    ("demo", "the main job: a recorded, drawn chemotaxis episode", _demo_args),
+    ("phase-tables", "build the phase model's limit-cycle tables (Dask, resumable per grid "
+     "point)", _phase_tables_args),
+    ("wellposedness", "map where the mechanistic models are well posed and affordable over "
+     "the env controls (sweep + bang-bang stress)", _wellposedness_args),
+)
+
+
+def _command_in(argv: Sequence[str]) -> str:
+    """The command named in ``argv`` (its first word that is not an option), or ''."""
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser: every command's arguments (``command=None``), or only those of
+    ``command`` (the others listed with their help, as :func:`main` builds it)."""
+    parser = argparse.ArgumentParser(prog="flagella-gym", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, help_, add_args in COMMANDS:
+        p = sub.add_parser(name, help=help_)
+        if command is None or command == name:
+            add_args(p)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flagella-gym`` console script."""
-    args = build_parser().parse_args(argv)
-    args.argv = list(sys.argv[1:] if argv is None else argv)   # what a saved result says it ran
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(_command_in(argv)).parse_args(argv)
+    args.argv = argv    # what a saved result says it ran
     try:
         return args.func(args)
     except ValueError as exc:  # bad input: say which parameter or file and why, no traceback

@@ -40,7 +40,15 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
 def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):
     """`bench env --json`: the activity-span speeds, the phase rung's single-env and 1024-env
     vector speeds, a short run."""
-    report = _json_report(capsys, ["bench", "env", "--json", "--steps", "4"])
+    report = _json_report(capsys, ["bench", "env", "--json", "--steps", "4", "--repeats", "2"])
+    for model in ("decoupled", "chemoeh"):      # medians of the interleaved rounds' ratios
+        rounds = report["rounds_s"][model]
+        ratios = np.divide(rounds["env"], rounds["raw"])
+        assert len(ratios) == report["repeats"] == 2
+        assert report["env_over_raw"][model] == pytest.approx(np.median(ratios), rel=1e-12)
+        assert report["env_over_raw_spread"][model] == pytest.approx(np.ptp(ratios), rel=1e-12)
+        assert report["steps_per_s"][model] == pytest.approx(np.median(4 / np.array(
+            rounds["env"])), rel=1e-12)
     for key in ("wide_activity_steps_per_s", "default_activity_steps_per_s"):
         assert report[key] > 0
     assert report["wide_over_default"] == (report["wide_activity_steps_per_s"]
@@ -51,6 +59,51 @@ def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):
     assert report["phase_vector_envs"] == 1024
     assert report["phase_over_decoupled"] == (report["phase_steps_per_s"]
                                               / report["steps_per_s"]["decoupled"])
+
+
+def test_bench_swimmer_json_reports_medians_of_interleaved_rounds(capsys):
+    """`bench swimmer --json`: each ratio the median of the per-round ratios, its spread
+    max − min, τ/s the median over the rounds (a short run, three rounds)."""
+    report = _json_report(capsys, ["bench", "swimmer", "--json", "--t-end", "1",
+                                   "--repeats", "3"])
+    walls = {m: np.array(report["rounds_s"][m]) for m in ("rd", "chemoeh", "decoupled")}
+    assert report["repeats"] == 3 and all(len(w) == 3 for w in walls.values())
+    for model in ("chemoeh", "decoupled"):
+        ratios = walls[model] / walls["rd"]
+        assert report[f"{model}_over_rd"] == pytest.approx(np.median(ratios), rel=1e-12)
+        assert report[f"{model}_over_rd_spread"] == pytest.approx(np.ptp(ratios), rel=1e-12)
+    for model, w in walls.items():
+        assert report[f"{model}_tau_per_s"] == pytest.approx(np.median(1.0 / w), rel=1e-12)
+    assert report["chemoeh_head_velocity"] > 0.0
+
+
+def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch):
+    """`bench cli --json`: help_s, simulate_s, import_s as medians of fresh processes, each
+    with its spread; the command line's help, which imports gymnasium, costs more than the
+    bare interpreter.  The costly simulate and libraries cases are swapped for `parameters`
+    and the interpreter here (the slow test below runs them as written)."""
+    from flagella_gym.bench import cli_startup
+    monkeypatch.setitem(cli_startup.COMMANDS, "simulate", ("cli", ["parameters"]))
+    monkeypatch.setitem(cli_startup.COMMANDS, "libraries", ("python", ["-c", "pass"]))
+    report = _json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"])
+    _check_cli_report(report)
+
+
+@pytest.mark.slow
+def test_bench_cli_json_times_the_commands_as_written(capsys):
+    """`bench cli --json` with the real simulate command: the 0.1 τ netCDF run costs at least
+    the import of the libraries it writes with."""
+    report = _json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"])
+    _check_cli_report(report)
+    assert report["simulate_s"] > report["import_s"]
+
+
+def _check_cli_report(report: dict) -> None:
+    assert report["repeats"] == 3
+    for name in ("help", "simulate", "import", "libraries", "python"):
+        assert report[f"{name}_s"] > 0.0 and report[f"{name}_spread_s"] >= 0.0
+    assert report["help_s"] > report["python_s"]
+    assert report["import_s"] > report["python_s"]
 
 
 def test_bench_sweep_json_reports_worker_time_and_projection(capsys):

@@ -3,8 +3,9 @@ the batched vector env against ``SyncVectorEnv``.
 
 1. For each model: a Chemotaxis-v0 episode of ``steps`` random actions (seeded), timed; then
    the same control sequence replayed on a bare :class:`Simulation` (set_params + advance per
-   step, no observations, rewards or info), timed in the same process.  ``env_over_raw`` is
-   the ratio.
+   step, no observations, rewards or info), timed in the same process, in interleaved rounds
+   (env, raw, env, raw, …).  ``env_over_raw`` is the median of the per-round ratios,
+   ``env_over_raw_spread`` their max − min.
 2. ``num_envs`` swimmers (decoupled model, seeded, the same random actions): the batched
    vector env (``gym.make_vec``, its vector entry point) against ``SyncVectorEnv`` over the
    same envs, and against ``SyncVectorEnv`` on the IDA integrator (the pre-compiled
@@ -24,6 +25,7 @@ the batched vector env against ``SyncVectorEnv``.
 from __future__ import annotations
 
 import os
+import statistics
 import tempfile
 import time
 
@@ -33,6 +35,7 @@ import numpy as np
 from ..rungs.spans import MAX_SPANS
 from ..recording import VectorRecorder
 from ..simulation import Simulation
+from .repeats import ratio_stats
 
 ENV_ID = "flagella_gym/Chemotaxis-v0"
 
@@ -182,18 +185,36 @@ def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:
     return out
 
 
+def env_and_raw(model: str, steps: int, seed: int, repeats: int, log=print) -> dict:
+    """``repeats`` interleaved rounds of an env episode and its raw replay (:mod:`.repeats`):
+    the median env steps/s, the median of the per-round env / raw ratios and its spread, and
+    each round's wall times, s."""
+    _env_run(model, 2, seed)  # compile, build the limit-cycle cache
+    env_s, raw_s = [], []
+    for _ in range(repeats):
+        wall, actions, (env, snap) = _env_run(model, steps, seed)
+        env_s.append(wall)
+        raw_s.append(_raw_run(env, snap, actions))
+    ratio, spread = ratio_stats(env_s, raw_s)
+    out = {"steps_per_s": statistics.median([steps / w for w in env_s]),
+           "env_over_raw": ratio, "env_over_raw_spread": spread,
+           "rounds_s": {"env": env_s, "raw": raw_s}}
+    log(f"{model:>9}: {out['steps_per_s']:.1f} env steps/s ({env.control_interval:g} tau "
+        f"each), env / raw solver = {ratio:.3f} (spread {spread:.3f}, {repeats} rounds)")
+    return out
+
+
 def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_steps: int = 20,
-                  log=print) -> dict:
-    """Time env and raw solver for both models, then batched vs sync; returns the report."""
-    report: dict = {"steps_per_s": {}, "env_over_raw": {}}
+                  repeats: int = 3, log=print) -> dict:
+    """Env against raw solver for both models (interleaved rounds), then batched vs sync, the
+    phase rung and the activity spans; returns the report."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be an integer in [1, inf), got {repeats}")
+    report: dict = {"steps_per_s": {}, "env_over_raw": {}, "env_over_raw_spread": {},
+                    "rounds_s": {}, "repeats": repeats}
     for model in ("decoupled", "chemoeh"):
-        _env_run(model, 2, seed)  # compile, build the limit-cycle cache
-        env_s, actions, (env, snap) = _env_run(model, steps, seed)
-        raw_s = _raw_run(env, snap, actions)
-        report["steps_per_s"][model] = steps / env_s
-        report["env_over_raw"][model] = env_s / raw_s
-        log(f"{model:>9}: {steps / env_s:.1f} env steps/s "
-            f"({env.control_interval:g} tau each), env / raw solver = {env_s / raw_s:.3f}")
+        for key, value in env_and_raw(model, steps, seed, repeats, log).items():
+            report[key][model] = value
     report["env_over_raw_max"] = max(report["env_over_raw"].values())
     report["vector"] = batched_vs_sync(num_envs, vector_steps, seed, log)
     report["batched_speedup"] = report["vector"]["batched_speedup"]

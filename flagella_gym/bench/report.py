@@ -79,18 +79,25 @@ SECTIONS: dict[str, Section] = {
          Row("paper-grid sample size", "grid_sample.n", "{}", "all complete"))),
     "swimmer": Section(
         "Swimmer cost", "RD, chemoEH and the decoupled swimmer at the bull-sperm set, Sp = 1, "
-        "run one after the other in the same process (BDF, then IDA).",
+        "60 τ each, in interleaved rounds in the same process (BDF; ratios and τ per second "
+        "are medians over the rounds, spreads max − min), then once each on IDA.",
         (Row("RD, τ per second", "rd_tau_per_s", "{:.1f}", "≥ 20"),
          Row("chemoEH, τ per second", "chemoeh_tau_per_s", "{:.2f}", "≥ 5"),
          Row("decoupled, τ per second", "decoupled_tau_per_s", "{:.1f}"),
-         Row("chemoEH cost / RD cost", "chemoeh_over_rd", _times, "≤ 4×"),
+         Row("chemoEH cost / RD cost", "chemoeh_over_rd", _times, "≤ 3×"),
+         Row("chemoEH cost / RD cost, spread over the rounds", "chemoeh_over_rd_spread",
+             "{:.2f}"),
          Row("decoupled cost / RD cost", "decoupled_over_rd", _times, "≤ 1.5×"),
+         Row("decoupled cost / RD cost, spread over the rounds", "decoupled_over_rd_spread",
+             "{:.2f}"),
+         Row("interleaved rounds", "repeats", "{}"),
          Row("chemoEH cost / RD cost on IDA", "ida.chemoeh_over_rd", _times),
          Row("BDF speed-up over IDA, chemoEH", "bdf_speedup_over_ida.chemoeh", _times),
          Row("chemoEH head speed, L/τ", "chemoeh_head_velocity", "{:.4f}"))),
     "env": Section(
         "Environments", "Chemotaxis-v0 episodes of random actions (0.5 τ steps, 51 points) "
-        "against the same controls on a bare Simulation; the batched vector env against "
+        "against the same controls on a bare Simulation, in interleaved rounds (medians; "
+        "spreads max − min); the batched vector env against "
         "SyncVectorEnv over the same envs; the phase rung; bang-bang actions at the widest "
         "spans.",
         (Row("decoupled env, steps per second", "steps_per_s.decoupled", "{:.0f}"),
@@ -98,6 +105,10 @@ SECTIONS: dict[str, Section] = {
          Row("decoupled env time / raw solver time", "env_over_raw.decoupled", "{:.3f}",
              "≤ 1.10"),
          Row("chemoEH env time / raw solver time", "env_over_raw.chemoeh", "{:.3f}", "≤ 1.10"),
+         Row("decoupled env / raw, spread over the rounds", "env_over_raw_spread.decoupled",
+             "{:.3f}"),
+         Row("chemoEH env / raw, spread over the rounds", "env_over_raw_spread.chemoeh",
+             "{:.3f}"),
          Row("batched vector env (8 decoupled) / SyncVectorEnv, throughput", "batched_speedup",
              _times, "≥ 3× (2 cores bound it near 2×)"),
          Row("batched vector env / SyncVectorEnv on IDA", "vector.batched_over_sync_ida",
@@ -123,6 +134,20 @@ SECTIONS: dict[str, Section] = {
          Row("2-worker efficiency", "efficiency_2_workers", "{:.2f}"),
          Row("projected full paper sweep (5460 runs, 2 workers), minutes",
              "projected_full_sweep_min", "{:.0f}"))),
+    "cli": Section(
+        "Command-line start-up", "Fresh processes of the `flagella-gym` console script, "
+        "interleaved round by round after one untimed round (numba's cache warm); medians, "
+        "spreads max − min.",
+        (Row("`flagella-gym --help`, s", "help_s", "{:.2f}", "≤ 0.5"),
+         Row("`flagella-gym simulate rd --t-end 0.1 --out x.nc`, s", "simulate_s", "{:.2f}",
+             "≤ 1.0"),
+         Row("`python -c 'import flagella_gym'`, s", "import_s", "{:.2f}"),
+         Row("floor of a netCDF-writing run: import numba and xarray, write a Dataset, s",
+             "libraries_s", "{:.2f}"),
+         Row("`python -c pass` (the interpreter alone), s", "python_s", "{:.2f}"),
+         Row("`--help`, spread, s", "help_spread_s", "{:.2f}"),
+         Row("`simulate`, spread, s", "simulate_spread_s", "{:.2f}"),
+         Row("fresh processes per command", "repeats", "{}"))),
     "fidelity": Section(
         "Phase rung fidelity", "The phase model against the decoupled swimmer: constant "
         "controls at grid-cell centres (off the table grid), and random 2 τ controls over "

@@ -4,7 +4,6 @@ r(s) = ∫₀ˢ (cos γ, sin γ) ds'."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 
 __all__ = ["head_frame_centreline", "uniform_centreline"]
 
@@ -12,6 +11,8 @@ __all__ = ["head_frame_centreline", "uniform_centreline"]
 def head_frame_centreline(gamma: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """r^H(s) = ∫₀ˢ (cos γ, sin γ) ds' for γ of shape (..., m) on nodes s (m,) (L); returns
     (x, y), each (..., m), by the trapezoid rule."""
+    # imported here: scipy.integrate costs every command that imports the layout 0.5 s
+    from scipy.integrate import cumulative_trapezoid
     x = cumulative_trapezoid(np.cos(gamma), s, axis=-1, initial=0.0)
     y = cumulative_trapezoid(np.sin(gamma), s, axis=-1, initial=0.0)
     return x, y

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from ..parameters import SwimmerParams
 from . import rd_dae
@@ -34,6 +33,8 @@ def _cross_z(a: np.ndarray) -> np.ndarray:
 def rigid_body_velocity(gamma: np.ndarray, gamma_t: np.ndarray, theta0: np.ndarray,
                         params: SwimmerParams) -> tuple[np.ndarray, np.ndarray]:
     """Base velocity U (..., 2) and rotation rate Ω (...) for shapes γ, γ_t of shape (..., m)."""
+    # scipy.integrate costs a command 0.5 s to import; only this reference form needs it
+    from scipy.integrate import cumulative_trapezoid, trapezoid
     m = gamma.shape[-1]
     s = np.linspace(0.0, 1.0, m)
     theta = theta0[..., None] + gamma
