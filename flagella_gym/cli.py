@@ -667,8 +667,10 @@ COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None]], ...]
 
 
 def _command_in(argv: Sequence[str]) -> str:
-    """The command named in ``argv`` (its first word that is not an option), or ''."""
-    return next((a for a in argv if not a.startswith("-")), "")
+    """The command named in ``argv`` (its first word that is a command's name), or '' (then
+    only the commands are listed, and argparse reports an unknown one)."""
+    names = {name for name, _, _ in COMMANDS}
+    return next((a for a in argv if a in names), "")
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:

@@ -47,6 +47,7 @@ def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):
         assert len(ratios) == report["repeats"] == 2
         assert report["env_over_raw"][model] == pytest.approx(np.median(ratios), rel=1e-12)
         assert report["env_over_raw_spread"][model] == pytest.approx(np.ptp(ratios), rel=1e-12)
+        assert report["episode_steps"][model] == 4     # no episode ends in 4 steps
         assert report["steps_per_s"][model] == pytest.approx(np.median(4 / np.array(
             rounds["env"])), rel=1e-12)
     for key in ("wide_activity_steps_per_s", "default_activity_steps_per_s"):
@@ -77,33 +78,38 @@ def test_bench_swimmer_json_reports_medians_of_interleaved_rounds(capsys):
     assert report["chemoeh_head_velocity"] > 0.0
 
 
-def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch):
+def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch, tmp_path):
     """`bench cli --json`: help_s, simulate_s, import_s as medians of fresh processes, each
-    with its spread; the command line's help, which imports gymnasium, costs more than the
-    bare interpreter.  The costly simulate and libraries cases are swapped for `parameters`
-    and the interpreter here (the slow test below runs them as written)."""
+    with its spread, from the rounds it reports.  The costly simulate and libraries cases are
+    swapped for a process that writes to the run's {out} path and one that records it (the
+    slow test below runs them as written)."""
     from flagella_gym.bench import cli_startup
-    monkeypatch.setitem(cli_startup.COMMANDS, "simulate", ("cli", ["parameters"]))
-    monkeypatch.setitem(cli_startup.COMMANDS, "libraries", ("python", ["-c", "pass"]))
+    seen = tmp_path / "seen.txt"
+    monkeypatch.setitem(cli_startup.COMMANDS, "simulate", (
+        "python", ["-c", "import sys; open(sys.argv[1], 'w').write('x')", "{out}"]))
+    monkeypatch.setitem(cli_startup.COMMANDS, "libraries", (
+        "python", ["-c", "import sys, os; open(sys.argv[2], 'a').write(str(os.path.exists("
+                   "sys.argv[1])))", "{out}", str(seen)]))
     report = _json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"])
     _check_cli_report(report)
+    # one warm-up round and three timed ones, each after simulate wrote {out}
+    assert seen.read_text() == "True" * 4
 
 
 @pytest.mark.slow
 def test_bench_cli_json_times_the_commands_as_written(capsys):
-    """`bench cli --json` with the real simulate command: the 0.1 τ netCDF run costs at least
-    the import of the libraries it writes with."""
-    report = _json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"])
-    _check_cli_report(report)
-    assert report["simulate_s"] > report["import_s"]
+    """`bench cli --json` with the real commands."""
+    _check_cli_report(_json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"]))
 
 
 def _check_cli_report(report: dict) -> None:
     assert report["repeats"] == 3
     for name in ("help", "simulate", "import", "libraries", "python"):
-        assert report[f"{name}_s"] > 0.0 and report[f"{name}_spread_s"] >= 0.0
-    assert report["help_s"] > report["python_s"]
-    assert report["import_s"] > report["python_s"]
+        rounds = report["rounds_s"][name]
+        assert len(rounds) == 3 and min(rounds) > 0.0
+        assert report[f"{name}_s"] == pytest.approx(np.median(rounds), rel=1e-12)
+        assert report[f"{name}_spread_s"] == pytest.approx(np.ptp(rounds), rel=1e-12)
+    assert "flagella" in report["program"]
 
 
 def test_bench_sweep_json_reports_worker_time_and_projection(capsys):

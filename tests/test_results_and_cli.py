@@ -110,3 +110,41 @@ def test_bad_input_files_give_one_line_naming_the_file(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("flagella-gym: error:"), (argv, err)
         assert name in err[0] and "Traceback" not in err[0], (argv, err)
+
+
+def test_each_command_parser_builds_only_its_arguments_and_keeps_its_handler():
+    """build_parser(name), as main builds it, gives every leaf of that command a handler and
+    parses the same flags as the full parser."""
+    import argparse
+
+    from flagella_gym.cli import COMMANDS, _command_in, build_parser
+
+    def leaves(parser: argparse.ArgumentParser, path: tuple = ()):
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield path, parser
+        for action in subs:
+            for name, child in action.choices.items():
+                yield from leaves(child, path + (name,))
+
+    full = dict(leaves(build_parser()))
+    for name, _, _ in COMMANDS:
+        own = {p: q for p, q in leaves(build_parser(name)) if p[0] == name}
+        assert own.keys() == {p for p in full if p[0] == name}, name
+        for path, parser in own.items():
+            assert callable(parser.get_default("func")), path
+            assert ({a.dest for a in parser._actions}
+                    == {a.dest for a in full[path]._actions}), path
+    assert _command_in(["--help"]) == "" and _command_in(["bench", "swimmer"]) == "bench"
+
+
+def test_top_level_help_imports_no_model_numba_or_xarray():
+    """`flagella-gym --help` lists the commands without importing what only running one
+    needs (the command line's start-up; `bench cli` times it)."""
+    code = ("import sys\nfrom flagella_gym.cli import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numba', 'xarray', 'flagella_gym.models', 'scipy') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"

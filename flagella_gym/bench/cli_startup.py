@@ -12,6 +12,7 @@ figures are the start-up a user pays on every call, not the one-off compilation.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -27,23 +28,28 @@ COMMANDS: dict[str, tuple[str, list[str]]] = {
     "help": ("cli", ["--help"]),
     "simulate": ("cli", ["simulate", "rd", "--t-end", "0.1", "--out", "{out}"]),
     "import": ("python", ["-c", "import flagella_gym"]),
-    "libraries": ("python", ["-c", "import numpy, numba, xarray; xarray.Dataset({'a': ('x', "
-                             "numpy.zeros(3))}).to_netcdf('{out}')"]),
+    "libraries": ("python", ["-c", "import sys, numpy, numba, xarray; xarray.Dataset({'a': "
+                             "('x', numpy.zeros(3))}).to_netcdf(sys.argv[1])", "{out}"]),
     "python": ("python", ["-c", "pass"]),
 }
 
 
 def _program(kind: str) -> list[str]:
-    """The console script installed beside this interpreter (``python -m flagella_gym.cli``
-    where there is none), or the interpreter."""
+    """The interpreter, or the ``flagella-gym`` console script: the one installed beside this
+    interpreter, else the one on PATH, else ``python -m flagella_gym.cli``."""
     if kind == "python":
         return [sys.executable]
     script = os.path.join(os.path.dirname(sys.executable), "flagella-gym")
-    return [script] if os.path.exists(script) else [sys.executable, "-m", "flagella_gym.cli"]
+    if os.path.exists(script):
+        return [script]
+    on_path = shutil.which("flagella-gym")
+    return [on_path] if on_path else [sys.executable, "-m", "flagella_gym.cli"]
 
 
 def _process(kind: str, argv: list[str], out: str) -> Callable[[], float]:
-    """A case: run the command in a fresh process (output discarded); its wall time, s."""
+    """A case: run the command in a fresh process (output discarded); its wall time, s.  One
+    BLAS/OpenMP thread unless the caller's environment sets another number, as ``./run``
+    starts commands."""
     cmd = [*_program(kind), *(a.replace("{out}", out) for a in argv)]
     env = dict(os.environ, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
 
@@ -57,7 +63,8 @@ def _process(kind: str, argv: list[str], out: str) -> Callable[[], float]:
 def run_cli_bench(repeats: int = 5, log=print) -> dict:
     """Median wall time of each command over ``repeats`` interleaved fresh processes (≥ 3);
     returns the JSON-ready report: ``help_s``, ``simulate_s``, ``import_s``, ``libraries_s``,
-    ``python_s``, each with ``*_spread_s`` (max − min), and the repeats."""
+    ``python_s``, each with ``*_spread_s`` (max − min), each round's times (``rounds_s``), the
+    repeats and the console script timed (``program``)."""
     if repeats < 3:
         raise ValueError(f"repeats must be an integer in [3, inf), got {repeats}")
     with tempfile.TemporaryDirectory() as tmp:
@@ -66,7 +73,8 @@ def run_cli_bench(repeats: int = 5, log=print) -> dict:
         for case in cases.values():      # warm numba's cache and the file system
             case()
         times = interleaved(cases, repeats, log)
-    report: dict = {"repeats": repeats}
+    report: dict = {"repeats": repeats, "program": " ".join(_program("cli")),
+                    "rounds_s": times}
     for name, values in times.items():
         median, spread = median_and_spread(values)
         report[f"{name}_s"] = median

@@ -48,12 +48,15 @@ def _env_run(model: str, steps: int, seed: int) -> tuple[float, list[np.ndarray]
     start_snapshot = env.simulation.snapshot()
     rng = np.random.default_rng(seed)
     actions = [rng.uniform(-1, 1, size=env.action_space.shape) for _ in range(steps)]
+    taken = 0
     start = time.perf_counter()
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
+        taken += 1
         if terminated or truncated:
             break
-    return time.perf_counter() - start, actions, (env, start_snapshot)
+    # the raw replay repeats only the steps the episode took
+    return time.perf_counter() - start, actions[:taken], (env, start_snapshot)
 
 
 def _raw_run(env, snapshot, actions) -> float:
@@ -188,7 +191,7 @@ def activity_spans(steps: int = 100, seed: int = 0, log=print) -> dict:
 def env_and_raw(model: str, steps: int, seed: int, repeats: int, log=print) -> dict:
     """``repeats`` interleaved rounds of an env episode and its raw replay (:mod:`.repeats`):
     the median env steps/s, the median of the per-round env / raw ratios and its spread, and
-    each round's wall times, s."""
+    each round's wall times, s, and the steps the episode took (≤ ``steps``: it may end)."""
     _env_run(model, 2, seed)  # compile, build the limit-cycle cache
     env_s, raw_s = [], []
     for _ in range(repeats):
@@ -196,9 +199,9 @@ def env_and_raw(model: str, steps: int, seed: int, repeats: int, log=print) -> d
         env_s.append(wall)
         raw_s.append(_raw_run(env, snap, actions))
     ratio, spread = ratio_stats(env_s, raw_s)
-    out = {"steps_per_s": statistics.median([steps / w for w in env_s]),
+    out = {"steps_per_s": statistics.median([len(actions) / w for w in env_s]),
            "env_over_raw": ratio, "env_over_raw_spread": spread,
-           "rounds_s": {"env": env_s, "raw": raw_s}}
+           "rounds_s": {"env": env_s, "raw": raw_s}, "episode_steps": len(actions)}
     log(f"{model:>9}: {out['steps_per_s']:.1f} env steps/s ({env.control_interval:g} tau "
         f"each), env / raw solver = {ratio:.3f} (spread {spread:.3f}, {repeats} rounds)")
     return out
@@ -211,7 +214,7 @@ def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_ste
     if repeats < 1:
         raise ValueError(f"repeats must be an integer in [1, inf), got {repeats}")
     report: dict = {"steps_per_s": {}, "env_over_raw": {}, "env_over_raw_spread": {},
-                    "rounds_s": {}, "repeats": repeats}
+                    "rounds_s": {}, "episode_steps": {}, "repeats": repeats}
     for model in ("decoupled", "chemoeh"):
         for key, value in env_and_raw(model, steps, seed, repeats, log).items():
             report[key][model] = value

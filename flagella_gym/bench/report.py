@@ -79,7 +79,7 @@ SECTIONS: dict[str, Section] = {
          Row("paper-grid sample size", "grid_sample.n", "{}", "all complete"))),
     "swimmer": Section(
         "Swimmer cost", "RD, chemoEH and the decoupled swimmer at the bull-sperm set, Sp = 1, "
-        "60 τ each, in interleaved rounds in the same process (BDF; ratios and τ per second "
+        "60 τ each by default, in interleaved rounds in the same process (BDF; ratios and τ per second "
         "are medians over the rounds, spreads max − min), then once each on IDA.",
         (Row("RD, τ per second", "rd_tau_per_s", "{:.1f}", "≥ 20"),
          Row("chemoEH, τ per second", "chemoeh_tau_per_s", "{:.2f}", "≥ 5"),
