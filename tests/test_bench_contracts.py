@@ -155,7 +155,7 @@ def test_bench_report_writes_the_page_from_the_saved_results(capsys, tmp_path):
     assert meta["date"] in header and f"{os.cpu_count()} cores" in header
     assert f"`{meta['commit']}`" in header
     # each row: the value at its key, formatted, beside its target
-    assert "| chemoEH cost / RD cost | 3.91× | ≤ 4× |" in text
+    assert "| chemoEH cost / RD cost | 3.91× | ≤ 3× |" in text
     assert "| chemoEH head speed, L/τ | 0.0266 |  |" in text
     assert "| BDF speed-up over IDA, chemoEH | 3.1× |  |" in text
     assert "`flagella-gym bench swimmer --save`" in text
