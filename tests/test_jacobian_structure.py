@@ -1,6 +1,6 @@
 """Jacobian structure: the declared bands and column groups against finite-differenced
-Jacobians, grouped difference quotients equal to column-by-column ones, and the RD residual's
-written-out Jacobian against central differences."""
+Jacobians, grouped difference quotients equal to column-by-column ones, and the RD and chemoEH
+residuals' written-out Jacobians against central differences."""
 
 import numpy as np
 import pytest
@@ -143,7 +143,75 @@ def test_rd_exact_jacobian_equals_central_differences(state, beating):
         assert 0.0 < drag < knee
     fy, fyp = np.zeros_like(s.state.fy), np.zeros_like(s.state.fyp)
     rd_dae.jacobian(0.0, y, yp, s.params, s.uband, fy, fyp)
+    _assert_central_differences(s, y, yp, fy, fyp)
+
+
+def _assert_central_differences(s, y: np.ndarray, yp: np.ndarray, fy: np.ndarray,
+                                fyp: np.ndarray) -> None:
+    """The band Jacobians fy, fyp of solver ``s``'s model at (y, y') equal central
+    differences of its residual, row by row to 1e-6 of the row's largest entry."""
     jy, jyp = _central_differences(s.config.model, y, yp, s.params)
     for exact, numeric in ((_dense(fy, s.uband), jy), (_dense(fyp, s.uband), jyp)):
         row_scale = np.maximum(np.abs(numeric).max(axis=1, keepdims=True), 1e-300)
         np.testing.assert_array_less(np.abs(exact - numeric) / row_scale, 1e-6)
+
+
+def _chemoeh_index(points: int, node: int, slot: int) -> int:
+    """Tip-first index in a chemoEH state of head-first node ``node``'s unknown ``slot``."""
+    from flagella_gym.physics import chemoeh_dae as ch
+    return ch.HEAD + ch.NV * points - 1 - (ch.HEAD + ch.NV * node + slot)
+
+
+def _written_chemoeh_jacobian(s, y: np.ndarray, yp: np.ndarray
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """chemoeh_dae.jacobian at (y, y') into NaN-filled band arrays: (fy, fyp) with the
+    entries left unwritten set to 0, and the masks of the written entries."""
+    from flagella_gym.physics import chemoeh_dae
+    fy, fyp = np.full_like(s.state.fy, np.nan), np.full_like(s.state.fyp, np.nan)
+    chemoeh_dae.jacobian(0.0, y, yp, s.params, s.uband, fy, fyp)
+    written = ~np.isnan(fy), ~np.isnan(fyp)
+    return np.nan_to_num(fy, nan=0.0), np.nan_to_num(fyp, nan=0.0), *written
+
+
+@pytest.mark.parametrize("state", ["beating", "floored", "no feedback", "maxima"])
+def test_chemoeh_exact_jacobian_equals_central_differences(state, beating):
+    """The chemoEH residual's written-out Jacobian equals central differences of the residual,
+    row by row to 1e-6 of the row's largest entry: at a beat, where both teams at a few nodes
+    are below the drag floor's knee, without sliding feedback, and at large μa and Sp (μa =
+    15000, η = 0.02, ζ = 1, Sp = 10, C = 0.5) -- with y' off the trajectory so every y' term
+    counts, and the head turned and moving so the rotation terms do.  Every entry it leaves
+    unwritten is a zero of the residual's Jacobian, and it writes the same entries at every
+    state (the kernel's band arrays are not cleared between Jacobians)."""
+    from flagella_gym.physics import chemoeh_dae as ch
+    points = 12
+    if state == "maxima":
+        points = 21
+        params = SwimmerParams(mu=100.0, mu_a=15000.0, eta=0.02, zeta=1.0, sp=10.0,
+                               curvature=0.5)
+        sim = Simulation("chemoeh", params, SolverOptions(points=points))
+        sim.advance(1.0)
+    elif state == "no feedback":
+        sim = Simulation("chemoeh", preset("bull-sperm", feedback=False, sp=1.0),
+                         SolverOptions(points=points))
+        sim.advance(1.0)
+    else:
+        sim = beating("chemoeh")
+    s = sim.solver
+    y, yp = s.y.copy(), s.yp.copy()
+    rng = np.random.default_rng(5)
+    yp += rng.normal(scale=0.1 * (np.abs(yp).max() + 1.0), size=yp.size)
+    y[ch.THETA0] += 0.7
+    yp[[ch.X0, ch.Y0]] = [0.3, -0.2]
+    if state == "floored":      # both teams at a few interior nodes far below their rest value
+        for node in (3, 4, 8):
+            y[_chemoeh_index(points, node, ch.NP)] = 2e-4
+            y[_chemoeh_index(points, node, ch.NM)] = 5e-4
+        knee = s.params[ch.P_DRAG_KNEE]
+        drag = s.params[ch.P_MU_A] * s.params[ch.P_ZETA] * 7e-4 + s.params[ch.P_LAM]
+        assert 0.0 < drag < knee
+    fy, fyp, written_y, written_yp = _written_chemoeh_jacobian(s, y, yp)
+    _assert_central_differences(s, y, yp, fy, fyp)
+    other = _written_chemoeh_jacobian(s, y * rng.uniform(0.5, 1.5, y.size),
+                                      yp * rng.uniform(0.5, 1.5, y.size))
+    np.testing.assert_array_equal(other[2], written_y)
+    np.testing.assert_array_equal(other[3], written_yp)

@@ -43,12 +43,13 @@ import numpy as np
 
 from ..parameters import SwimmerParams
 from .hydro import head_drag
-from .motors import equilibrium_bound_fraction, motor_rates, motor_relaxation
-from .rd_dae import drag_floor_coefficients, floored_drag
+from .motors import (equilibrium_bound_fraction, motor_rates, motor_relaxation,
+                     motor_shear_slopes)
+from .rd_dae import drag_floor_coefficients, floored_drag, floored_drag_slope
 
 __all__ = ["NV", "HEAD", "X0", "Y0", "THETA0", "FIELDS", "LOWER_BANDWIDTH", "UPPER_BANDWIDTH",
-           "pack_params", "residual", "relaxation_rates", "algebraic_mask", "motor_mask",
-           "shape_mask", "unpack", "initial_guess"]
+           "pack_params", "residual", "jacobian", "relaxation_rates", "algebraic_mask",
+           "motor_mask", "shape_mask", "unpack", "initial_guess"]
 
 #: Per-node unknowns in storage order.  The order is chosen so that the unknowns a row needs
 #: from the neighbouring nodes (γ, N, T) sit mid-block: half-bandwidths 9 inside, 12 at the head.
@@ -167,6 +168,221 @@ def _residual_head_first(t: float, y: np.ndarray, yp: np.ndarray, r: np.ndarray,
     r[7] = sp4 * v_n - (ns0 + t0 * gs0)                     # base moves with the flagellum
     r[8] = sp4 * v_t - 2.0 * (ts0 - n0 * gs0)
 
+
+@numba.njit(cache=True, inline="always")
+def _put(band: np.ndarray, uband: int, row: int, col: int, value: float) -> None:
+    """∂F_row/∂y_col, both head first, into ``band`` = the kernel's tip-first band storage
+    reversed along its columns (``fy[::-1]``): tip-first row n−1−row and column n−1−col sit at
+    fy[n−1−col, uband + col − row], i.e. band[col, uband + col − row]."""
+    band[col, uband + col - row] = value
+
+
+@numba.njit(cache=True)
+def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
+             fy: np.ndarray, fyp: np.ndarray) -> None:
+    """The exact ∂F/∂y and ∂F/∂y' of :func:`residual` at (t, y, y') (tip first, (7m + 2,)),
+    in the BDF kernel's band storage by column, ``fy[j, uband + i − j] = ∂F_i/∂y_j`` (fy
+    (7m + 2, lband + uband + 1), fyp likewise).
+
+    Every entry of the residual's structure is written at every call, whatever the state
+    (a slope of 0 without sliding feedback, beyond the exponent cap or below the drag floor
+    is written as 0), so the set written never changes; entries off it are left as they are:
+    zero.  One pass in place of the 17 residual calls of a grouped difference-quotient
+    Jacobian; differentiates the floored drag and the capped exponents as the residual
+    evaluates them.  The BDF kernel does not use it yet: with it the corrector stalls at tight
+    tolerances (docs/model.md §7.3)."""
+    _jacobian_head_first(y[::-1], yp[::-1], p, uband, fy[::-1], fyp[::-1])
+
+
+@numba.njit(cache=True)
+def _jacobian_head_first(y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
+                         fy: np.ndarray, fyp: np.ndarray) -> None:
+    """:func:`jacobian` on the head-first views of y, y' and of the band storage (see
+    :func:`_put`)."""
+    m = (y.shape[0] - HEAD) // NV
+    for i in range(1, m):
+        _moment_motor_rows(y, yp, p, i, m, uband, fy, fyp)
+        _force_rows(y, yp, p, i, m, uband, fy, fyp)
+    _head_rows(y, yp, p, uband, fy, fyp)
+
+
+@numba.njit(cache=True)
+def _moment_motor_rows(y: np.ndarray, yp: np.ndarray, p: np.ndarray, i: int, m: int,
+                       uband: int, fy: np.ndarray, fyp: np.ndarray) -> None:
+    """Rows γ, n+, n− of flagellum node i ≥ 1 (head first): the moment balance
+    drag(n±)·γ_t − drive(γ_{i−1}, γ_i, γ_{i+1}, n±, N_i), and the motor rows through the shear
+    rate V = drive/drag (the columns of the moment balance, no γ_{i+1} at the tip, whose
+    mirror node holds γ_{i−1}; no γ_{i−1} at node 1, next to γ_0 ≡ 0)."""
+    mu, mu_a, zeta, lam, h = p[P_MU], p[P_MU_A], p[P_ZETA], p[P_LAM], p[P_H]
+    eta, f_star, feedback = p[P_ETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
+    inv_h2 = 1.0 / (h * h)
+    k = HEAD + NV * i
+    tip = i == m - 1
+    npl, nmi = y[k + NP], y[k + NM]
+    drive, drag = _moment_balance(y, i, m, p)[3:]
+    rate = drive / drag
+    slope = (floored_drag_slope(mu_a * zeta * (npl + nmi) + lam, p[P_DRAG_KNEE],
+                                p[P_DRAG_BEND]) * mu_a * zeta)   # ∂drag/∂n±
+    # ∂drive/∂γ_{i−1}, ∂γ_i, ∂γ_{i+1}: the γ_ss stencil (the mirror node at the tip) and −μ
+    d_prev = 2.0 * inv_h2 if tip else inv_h2
+    d_self = -2.0 * inv_h2 - mu
+    d_next = 0.0 if tip else inv_h2
+    row = k + G
+    if i > 1:
+        _put(fy, uband, row, k - NV + G, -d_prev)
+    _put(fy, uband, row, k + G, -d_self)
+    if not tip:
+        _put(fy, uband, row, k + NV + G, -d_next)
+    _put(fy, uband, row, k + NP, slope * yp[row] + mu_a)
+    _put(fy, uband, row, k + NM, slope * yp[row] - mu_a)
+    _put(fy, uband, row, k + FN, -1.0)
+    _put(fyp, uband, row, row, drag)
+    # motor rows n±' − ṅ±(n±, V): ∂F±/∂V = w± (motors.motor_shear_slopes) times
+    # ∂V/∂x = (∂drive/∂x − V ∂drag/∂x)/drag, plus the own relaxation rate at fixed V
+    w_plus, w_minus = motor_shear_slopes(npl, nmi, rate, eta, f_star, zeta, feedback)
+    relax_plus, relax_minus = motor_relaxation(rate, eta, f_star, zeta, feedback)
+    dv_plus = (-mu_a - rate * slope) / drag
+    dv_minus = (mu_a - rate * slope) / drag
+    for row, w, own_plus, own_minus in ((k + NP, w_plus, relax_plus, 0.0),
+                                        (k + NM, w_minus, 0.0, relax_minus)):
+        if i > 1:
+            _put(fy, uband, row, k - NV + G, w * d_prev / drag)
+        _put(fy, uband, row, k + G, w * d_self / drag)
+        if not tip:
+            _put(fy, uband, row, k + NV + G, w * d_next / drag)
+        _put(fy, uband, row, k + NP, w * dv_plus + own_plus)
+        _put(fy, uband, row, k + NM, w * dv_minus + own_minus)
+        _put(fy, uband, row, k + FN, w / drag)
+        _put(fyp, uband, row, row, 1.0)
+
+
+@numba.njit(cache=True)
+def _force_rows(y: np.ndarray, yp: np.ndarray, p: np.ndarray, i: int, m: int, uband: int,
+                fy: np.ndarray, fyp: np.ndarray) -> None:
+    """Rows Ω, N, T, I of flagellum node i ≥ 1 (head first): the copy Ω_i = Ω_{i−1}; at the
+    tip N = T = I = 0 (scaled as in :func:`residual`); inside, normal kinematics and
+    inextensibility on the centred stencils of N, T and γ (θ_s = γ_s, θ_ss = γ_ss: θ0 is
+    uniform; no γ_{i−1} column at node 1, γ_0 ≡ 0), and the trapezoid of ∫N ds."""
+    sp4, h = p[P_SP4], p[P_H]
+    inv_h2, inv_2h = 1.0 / (h * h), 0.5 / h
+    k = HEAD + NV * i
+    _put(fy, uband, k + W, k + W, 1.0)
+    _put(fy, uband, k + W, k - NV + W, -1.0)
+    if i == m - 1:
+        _put(fy, uband, k + FN, k + FN, 2.0 * inv_h2)
+        _put(fy, uband, k + FT, k + FT, 4.0 * inv_h2)
+        _put(fy, uband, k + I, k + I, 1.0)
+        return
+    n_c, t_c = y[k + FN], y[k + FT]
+    g_prev, g_next = _gamma(y, i - 1), y[k + NV + G]
+    gs = (g_next - g_prev) * inv_2h
+    gss = (g_next - 2.0 * y[k + G] + g_prev) * inv_h2
+    ns = (y[k + NV + FN] - y[k - NV + FN]) * inv_2h
+    ts = (y[k + NV + FT] - y[k - NV + FT]) * inv_2h
+
+    # Sp⁴ (γ_t + Ω) − (N_ss + 3 T_s θ_s + T θ_ss − 2 N θ_s²)
+    row = k + FN
+    _put(fy, uband, row, k + W, sp4)
+    _put(fyp, uband, row, k + G, sp4)
+    _put(fy, uband, row, k - NV + FN, -inv_h2)
+    _put(fy, uband, row, k + FN, 2.0 * inv_h2 + 2.0 * gs * gs)
+    _put(fy, uband, row, k + NV + FN, -inv_h2)
+    _put(fy, uband, row, k - NV + FT, 3.0 * gs * inv_2h)
+    _put(fy, uband, row, k + FT, -gss)
+    _put(fy, uband, row, k + NV + FT, -3.0 * gs * inv_2h)
+    by_gs = 3.0 * ts - 4.0 * n_c * gs           # ∂(the bracket)/∂θ_s
+    if i > 1:
+        _put(fy, uband, row, k - NV + G, by_gs * inv_2h - t_c * inv_h2)
+    _put(fy, uband, row, k + G, 2.0 * t_c * inv_h2)
+    _put(fy, uband, row, k + NV + G, -by_gs * inv_2h - t_c * inv_h2)
+
+    # 2 T_ss − 3 N_s θ_s − 2 N θ_ss − T θ_s²
+    row = k + FT
+    _put(fy, uband, row, k - NV + FT, 2.0 * inv_h2)
+    _put(fy, uband, row, k + FT, -4.0 * inv_h2 - gs * gs)
+    _put(fy, uband, row, k + NV + FT, 2.0 * inv_h2)
+    _put(fy, uband, row, k - NV + FN, 3.0 * gs * inv_2h)
+    _put(fy, uband, row, k + FN, -2.0 * gss)
+    _put(fy, uband, row, k + NV + FN, -3.0 * gs * inv_2h)
+    by_gs = -3.0 * ns - 2.0 * t_c * gs          # ∂(the row)/∂θ_s
+    if i > 1:
+        _put(fy, uband, row, k - NV + G, -by_gs * inv_2h - 2.0 * n_c * inv_h2)
+    _put(fy, uband, row, k + G, 4.0 * n_c * inv_h2)
+    _put(fy, uband, row, k + NV + G, by_gs * inv_2h - 2.0 * n_c * inv_h2)
+
+    # I_i − I_{i+1} − h (N_i + N_{i+1})/2
+    row = k + I
+    _put(fy, uband, row, k + I, 1.0)
+    _put(fy, uband, row, k + NV + I, -1.0)
+    _put(fy, uband, row, k + FN, -0.5 * h)
+    _put(fy, uband, row, k + NV + FN, -0.5 * h)
+
+
+@numba.njit(cache=True)
+def _head_rows(y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int, fy: np.ndarray,
+               fyp: np.ndarray) -> None:
+    """The head block's rows 0 … 8 (head first; see :func:`residual`): the base velocity in
+    the head's frame, (v_t, v_n) = R(−θ0)(x0', y0'), turns with θ0 (∂v_t/∂θ0 = v_n,
+    ∂v_n/∂θ0 = −v_t); node 0's motors see V = 0; the one-sided base derivatives reach node 2."""
+    eta, zeta, f_star, feedback = p[P_ETA], p[P_ZETA], p[P_FSTAR], p[P_FEEDBACK] != 0.0
+    h, sp4, sp_t, sp_n, sp_w, eps = p[P_H], p[P_SP4], p[P_SPT], p[P_SPN], p[P_SPW], p[P_EPS]
+    inv_2h = 0.5 / h
+    k = HEAD
+    th = k + G                                  # θ0's column
+    c, s = np.cos(y[th]), np.sin(y[th])
+    v_t = yp[0] * c + yp[1] * s
+    v_n = -yp[0] * s + yp[1] * c
+    n0, t0 = y[k + FN], y[k + FT]
+    gs0 = (4.0 * _gamma(y, 1) - _gamma(y, 2)) * inv_2h
+    # T0 − Sp_T v_t
+    _put(fy, uband, 0, k + FT, 1.0)
+    _put(fy, uband, 0, th, -sp_t * v_n)
+    _put(fyp, uband, 0, 0, -sp_t * c)
+    _put(fyp, uband, 0, 1, -sp_t * s)
+    # N0 − Sp_N (v_n − ε Ω0)
+    _put(fy, uband, 1, k + FN, 1.0)
+    _put(fy, uband, 1, k + W, sp_n * eps)
+    _put(fy, uband, 1, th, sp_n * v_t)
+    _put(fyp, uband, 1, 0, sp_n * s)
+    _put(fyp, uband, 1, 1, -sp_n * c)
+    # Ω0 − θ0'
+    _put(fy, uband, 2, k + W, 1.0)
+    _put(fyp, uband, 2, th, -1.0)
+    # node 0's motors at rest (V = 0)
+    relax_plus, relax_minus = motor_relaxation(0.0, eta, f_star, zeta, feedback)
+    _put(fy, uband, 3, k + NP, relax_plus)
+    _put(fyp, uband, 3, k + NP, 1.0)
+    _put(fy, uband, 6, k + NM, relax_minus)
+    _put(fyp, uband, 6, k + NM, 1.0)
+    # I0 + ε N0 − Sp_Ω Ω0
+    _put(fy, uband, 4, k + I, 1.0)
+    _put(fy, uband, 4, k + FN, eps)
+    _put(fy, uband, 4, k + W, -sp_w)
+    # I0 − I1 − h (N0 + N1)/2
+    _put(fy, uband, 5, k + I, 1.0)
+    _put(fy, uband, 5, k + NV + I, -1.0)
+    _put(fy, uband, 5, k + FN, -0.5 * h)
+    _put(fy, uband, 5, k + NV + FN, -0.5 * h)
+    # Sp⁴ v_n − (N_s + T θ_s) at s = 0, one-sided: N_s = (−3N0 + 4N1 − N2)/2h, likewise T_s, θ_s
+    _put(fy, uband, 7, th, -sp4 * v_t)
+    _put(fyp, uband, 7, 0, -sp4 * s)
+    _put(fyp, uband, 7, 1, sp4 * c)
+    _put(fy, uband, 7, k + FN, 3.0 * inv_2h)
+    _put(fy, uband, 7, k + NV + FN, -4.0 * inv_2h)
+    _put(fy, uband, 7, k + 2 * NV + FN, inv_2h)
+    _put(fy, uband, 7, k + FT, -gs0)
+    _put(fy, uband, 7, k + NV + G, -4.0 * t0 * inv_2h)
+    _put(fy, uband, 7, k + 2 * NV + G, t0 * inv_2h)
+    # Sp⁴ v_t − 2 (T_s − N θ_s) at s = 0
+    _put(fy, uband, 8, th, sp4 * v_n)
+    _put(fyp, uband, 8, 0, sp4 * c)
+    _put(fyp, uband, 8, 1, sp4 * s)
+    _put(fy, uband, 8, k + FT, 6.0 * inv_2h)
+    _put(fy, uband, 8, k + NV + FT, -8.0 * inv_2h)
+    _put(fy, uband, 8, k + 2 * NV + FT, 2.0 * inv_2h)
+    _put(fy, uband, 8, k + FN, 2.0 * gs0)
+    _put(fy, uband, 8, k + NV + G, 8.0 * n0 * inv_2h)
+    _put(fy, uband, 8, k + 2 * NV + G, -2.0 * n0 * inv_2h)
 
 @numba.njit(cache=True)
 def relaxation_rates(y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
