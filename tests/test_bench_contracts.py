@@ -69,6 +69,7 @@ def test_bench_swimmer_json_reports_medians_of_interleaved_rounds(capsys):
                                    "--repeats", "3"])
     walls = {m: np.array(report["rounds_s"][m]) for m in ("rd", "chemoeh", "decoupled")}
     assert report["repeats"] == 3 and all(len(w) == 3 for w in walls.values())
+    assert report["warmup_rounds"] >= 1          # run, not timed
     for model in ("chemoeh", "decoupled"):
         ratios = walls[model] / walls["rd"]
         assert report[f"{model}_over_rd"] == pytest.approx(np.median(ratios), rel=1e-12)
@@ -76,6 +77,21 @@ def test_bench_swimmer_json_reports_medians_of_interleaved_rounds(capsys):
     for model, w in walls.items():
         assert report[f"{model}_tau_per_s"] == pytest.approx(np.median(1.0 / w), rel=1e-12)
     assert report["chemoeh_head_velocity"] > 0.0
+
+
+def test_interleaved_rounds_come_after_untimed_warmup_rounds_in_order():
+    """The warm-up rounds run every case in order and are dropped; the timed rounds keep the
+    order A, B, A, B; a negative warm-up is refused by name."""
+    from flagella_gym.bench.repeats import interleaved
+    calls: list[str] = []
+
+    def case(name):
+        return lambda: calls.append(name) or float(len(calls))
+    out = interleaved({"a": case("a"), "b": case("b")}, repeats=2, warmup=1)
+    assert calls == ["a", "b"] * 3
+    assert out == {"a": [3.0, 5.0], "b": [4.0, 6.0]}
+    with pytest.raises(ValueError, match=r"warmup must be an integer in \[0, inf\)"):
+        interleaved({"a": case("a")}, repeats=1, warmup=-1)
 
 
 def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch, tmp_path):

@@ -197,17 +197,26 @@ def test_chunks_parameter_changes_and_snapshots():
 
 
 def test_swimmer_viscosity_trend():
-    """μ = 100, μa = 2800 (docs/model.md: Ĥ 2.6e-4, 0.021, 0.15; v^h 0.0265, 0.0262, 0.0248)."""
+    """The paper's Fig. 5 at μ = 100, μa = 2800: inside the decoupling region and past it.
+
+    Sp 1, 3, 5 against the independent implementation (docs/model.md §9: Ĥ 2.6e-4, 0.021, 0.15;
+    v^h 0.0265, 0.0262, 0.0248); Sp 8, beyond the 5 % line, against the paper's text: the
+    wavelength halves (q ≈ 4π against ≈ 2π inside) and the speed collapses."""
     measures = [swimming_measures(simulate(
         "chemoeh", SwimmerParams(mu=100.0, mu_a=2800.0, eta=0.34, zeta=0.6, sp=sp), 60.0))
-        for sp in (1.0, 3.0, 5.0)]
+        for sp in (1.0, 3.0, 5.0, 8.0)]
     h = [m["decoupling_ratio"] for m in measures]
     v = [m["head_velocity"] for m in measures]
-    assert h[0] < h[1] < h[2]
-    assert v[0] > v[1] > v[2]
+    q = [m["wavenumber"] for m in measures]
+    assert h[0] < h[1] < h[2] < h[3]
+    assert v[0] > v[1] > v[2] > v[3]
     assert h[0] == pytest.approx(2.6e-4, rel=0.2) and h[1] == pytest.approx(0.021, rel=0.2)
     assert h[1] < 0.05 < h[2]  # the 5 % line lies between Sp 3 and 5
-    assert v == pytest.approx([0.0265, 0.0262, 0.0248], rel=0.03)
+    assert v[:3] == pytest.approx([0.0265, 0.0262, 0.0248], rel=0.03)
+    # past the line: a wave of about L/2 (q ≈ 4π) where inside it was about L (q ≈ 2π) ...
+    assert q[3] == pytest.approx(4 * math.pi, rel=0.15) and q[0] < 1.4 * 2 * math.pi
+    # ... and "a catastrophic reduction of swimming speed"
+    assert v[3] < 0.3 * v[0]
 
 
 def test_chemoeh_pose_is_base_point_and_head_angle():

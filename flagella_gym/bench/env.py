@@ -4,7 +4,8 @@ the batched vector env against ``SyncVectorEnv``.
 1. For each model: a Chemotaxis-v0 episode of ``steps`` random actions (seeded), timed; then
    the same control sequence replayed on a bare :class:`Simulation` (set_params + advance per
    step, no observations, rewards or info), timed in the same process, in interleaved rounds
-   (env, raw, env, raw, …).  ``env_over_raw`` is the median of the per-round ratios,
+   (env, raw, env, raw, …; one untimed round first).  ``env_over_raw`` is the median of
+   the per-round ratios,
    ``env_over_raw_spread`` their max − min.
 2. ``num_envs`` swimmers (decoupled model, seeded, the same random actions): the batched
    vector env (``gym.make_vec``, its vector entry point) against ``SyncVectorEnv`` over the
@@ -193,6 +194,8 @@ def env_and_raw(model: str, steps: int, seed: int, repeats: int, log=print) -> d
     the median env steps/s, the median of the per-round env / raw ratios and its spread, and
     each round's wall times, s, and the steps the episode took (≤ ``steps``: it may end)."""
     _env_run(model, 2, seed)  # compile, build the limit-cycle cache
+    _, actions, (env, snap) = _env_run(model, steps, seed)   # an untimed warm-up round
+    _raw_run(env, snap, actions)
     env_s, raw_s = [], []
     for _ in range(repeats):
         wall, actions, (env, snap) = _env_run(model, steps, seed)

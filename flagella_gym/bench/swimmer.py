@@ -4,7 +4,8 @@ Same run for all three (bull-sperm set, Sp = 1, paper's start, default 60 τ, 10
 rtol 1e-6, output every 0.01 τ).  On the default integrator (compiled BDF) the three runs are
 repeated in interleaved rounds (RD, chemoEH, decoupled, RD, …; :mod:`.repeats`): each ratio
 is the median of the per-round ratios, with its spread (max − min) beside it, so drift on a
-shared machine shows instead of deciding the figure.  IDA, the reference integrator, is run
+shared machine shows instead of deciding the figure; one untimed round goes first
+(:data:`WARMUP_ROUNDS`, :mod:`.repeats` says why).  IDA, the reference integrator, is run
 once per model.
 """
 
@@ -23,6 +24,8 @@ __all__ = ["run_swimmer_bench"]
 
 
 MODELS = ("rd", "chemoeh", "decoupled")
+#: untimed full rounds before the timed ones
+WARMUP_ROUNDS = 1
 
 
 def _params(model: str):
@@ -53,7 +56,8 @@ def run_swimmer_bench(t_end: float = 60.0, repeats: int = 5, log=print) -> dict:
         raise ValueError(f"repeats must be an integer in [1, inf), got {repeats}")
     results: dict = {}
     bdf = SolverOptions(integrator="bdf")
-    walls = interleaved({m: _case(m, t_end, bdf, results, log) for m in MODELS}, repeats)
+    walls = interleaved({m: _case(m, t_end, bdf, results, log) for m in MODELS}, repeats,
+                        warmup=WARMUP_ROUNDS)
     ida_options = SolverOptions(integrator="ida")
     ida = {m: _case(m, t_end, ida_options, {}, log)() for m in MODELS}
     chemoeh, chemoeh_spread = ratio_stats(walls["chemoeh"], walls["rd"])
@@ -61,7 +65,7 @@ def run_swimmer_bench(t_end: float = 60.0, repeats: int = 5, log=print) -> dict:
     median = {m: statistics.median(w) for m, w in walls.items()}
     report = {"chemoeh_over_rd": chemoeh, "chemoeh_over_rd_spread": chemoeh_spread,
               "decoupled_over_rd": decoupled, "decoupled_over_rd_spread": decoupled_spread,
-              "repeats": repeats, "rounds_s": walls,
+              "repeats": repeats, "warmup_rounds": WARMUP_ROUNDS, "rounds_s": walls,
               **{f"{m}_tau_per_s": statistics.median([t_end / w for w in walls[m]])
                  for m in MODELS},
               **{f"{m}_s": median[m] for m in MODELS},

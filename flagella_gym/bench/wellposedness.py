@@ -9,10 +9,12 @@ Two measurements, both made with the package's own machinery and written to one 
    (:data:`CURVATURES`; −C is the mirror image) and Sp (:data:`SP_FACTORS`, chemoEH only: the
    decoupled beat does not depend on Sp) from the default initial state for
    :data:`CONSTANT_T_END` τ at the env's resolution: status and failure reason, cost (worker
-   wall time per τ), and whether a beat exists (tip amplitude over the run's second half above
-   :data:`BEAT_AMPLITUDE` rad).
+   wall time per τ), whether a beat exists (tip amplitude over the run's second half above
+   :data:`BEAT_AMPLITUDE` rad), and chemoEH's decoupling ratio Ĥ (where the decoupled rung
+   stops standing for the mechanics, :mod:`flagella_gym.rungs.spans`).
 2. **Switching** -- what an env does under random extreme (bang-bang) actions of all three
-   kinds at given spans and control interval, for :data:`STRESS_TAU` τ of simulated time
+   kinds at each rung's spans (:func:`stress_spans`) and control interval, for
+   :data:`STRESS_TAU` τ of simulated time
    (at least 10 steps; :func:`stress_case`): the fraction of steps that end in a solver
    failure, and steps/s.
 
@@ -30,25 +32,35 @@ from typing import Callable
 import numpy as np
 
 from ..parameters import default_swimmer_params
+from ..rungs.spans import max_spans
 from ..sweeps.dask_driver import run_sweep
 from ..sweeps.spec import SweepSpec
 from ..sweeps.store import SweepStore
 
 __all__ = ["ACTIVITY_FACTORS", "CURVATURES", "SP_FACTORS", "constant_spec", "constant_map",
-           "stress_case", "STRESS_SPANS", "STRESS_INTERVALS", "build_map"]
+           "stress_case", "DEFAULT_SPANS", "stress_spans", "STRESS_INTERVALS", "build_map"]
 
 #: μa / μa_base of the constant-control grid (activity spans up to 4)
 ACTIVITY_FACTORS = (0.25, 1 / 3, 0.5, 1.0, 2.0, 3.0, 4.0)
 #: static curvature C of the grid (the envs' max_curvature up to 2)
 CURVATURES = (0.0, 0.5, 1.0, 1.5, 2.0)
-#: Sp / Sp_base of the chemoEH grid (viscosity spans up to 2)
-SP_FACTORS = (0.5, 1.0, 2.0)
+#: Sp / Sp_base of the chemoEH grid (viscosity spans up to 8; 2.5 and 3 bracket the end of the
+#: decoupling region at the lowest activity)
+SP_FACTORS = (0.125, 0.25, 0.5, 1.0, 2.0, 2.5, 3.0, 5.0, 8.0)
 CONSTANT_T_END = 30.0
 #: a run beats if the tip's tangent angle swings by more than this (rad) in its second half
 BEAT_AMPLITUDE = 0.05
-#: (activity_span, viscosity_span, max_curvature) of the switching tests: the envs' default
-#: and the documented maxima (flagella_gym.rungs.spans)
-STRESS_SPANS = ((1.5, 2.0, 0.5), (3.0, 2.0, 1.5))
+#: the envs' default (activity_span, viscosity_span, max_curvature)
+DEFAULT_SPANS = (1.5, 2.0, 0.5)
+
+
+def stress_spans(model: str) -> tuple[tuple[float, float, float], ...]:
+    """(activity_span, viscosity_span, max_curvature) of ``model``'s switching tests: the envs'
+    default and the rung's documented maxima (:func:`flagella_gym.rungs.spans.max_spans`)."""
+    m = max_spans(model)
+    return DEFAULT_SPANS, (m["activity_span"], m["viscosity_span"], m["max_curvature"])
+
+
 STRESS_INTERVALS = (0.05, 0.5, 5.0)
 #: simulated τ per switching test: 1000 steps at 0.05 τ, enough to show a failure rate of 0.1 %
 STRESS_TAU = {"decoupled": 50.0, "chemoeh": 50.0}
@@ -74,7 +86,8 @@ def constant_map(model: str, store: str, workers: int = 1,
                  log: Callable[[str], None] = print) -> list[dict]:
     """Run (or resume) the constant-control sweep of ``model`` into ``store``; one row per
     grid point: mu_a, curvature, sp, status, failure_reason, t_reached (τ), cost_s_per_tau,
-    beats, tip_amplitude (rad), beat_frequency (1/τ)."""
+    beats, tip_amplitude (rad), beat_frequency (1/τ), decoupling_ratio (Ĥ, chemoEH; None
+    where the run does not beat or has no N)."""
     run_sweep(constant_spec(model), store, workers=workers, progress=False, log=log)
     rows = []
     for r in SweepStore(store).records():
@@ -82,14 +95,22 @@ def constant_map(model: str, store: str, workers: int = 1,
         amplitude = m.get("tip_amplitude")
         amplitude = float(amplitude) if amplitude is not None else math.nan
         reached = float(r.get("t_reached") or 0.0)
+        beats = bool(math.isfinite(amplitude) and amplitude > BEAT_AMPLITUDE)
         rows.append({"mu_a": r["mu_a"], "curvature": r["curvature"], "sp": r["sp"],
                      "status": r["status"], "failure_reason": r.get("failure_reason", ""),
                      "t_reached": reached,
                      "cost_s_per_tau": r["wall_time_s"] / reached if reached else math.inf,
-                     "beats": bool(math.isfinite(amplitude) and amplitude > BEAT_AMPLITUDE),
+                     "beats": beats,
                      "tip_amplitude": amplitude,
-                     "beat_frequency": m.get("beat_frequency")})
+                     "beat_frequency": m.get("beat_frequency"),
+                     "decoupling_ratio": (_finite((m.get("swimming") or {})
+                                                  .get("decoupling_ratio")) if beats else None)})
     return sorted(rows, key=lambda row: (row["sp"], row["curvature"], row["mu_a"]))
+
+
+def _finite(value) -> float | None:
+    """``value`` as a float, None if missing or not finite (JSON has no NaN)."""
+    return float(value) if value is not None and math.isfinite(float(value)) else None
 
 
 def stress_case(model: str, spans: tuple[float, float, float], interval: float,
@@ -138,7 +159,7 @@ def _stress_all(folder: str, models: tuple[str, ...], log: Callable[[str], None]
     os.makedirs(folder, exist_ok=True)
     out = []
     for model in models:
-        for spans in STRESS_SPANS:
+        for spans in stress_spans(model):
             for interval in STRESS_INTERVALS:
                 tau = STRESS_TAU[model]
                 name = (f"{model}-{spans[0]:g}-{spans[1]:g}-{spans[2]:g}-{interval:g}"

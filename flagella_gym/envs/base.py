@@ -56,7 +56,9 @@ class SwimmerEnv(gym.Env):
         observe_motors, observe_params: add n± / the applied action to the observation.
         max_time: episode length in τ (then truncated).
         params: base swimmer parameters (default: bull sperm, Sp = 1).
-        activity_span, viscosity_span: factors of the log-scaled ranges (> 1).
+        activity_span, viscosity_span: factors of the log-scaled ranges (> 1), up to the
+            rung's documented maxima (:mod:`flagella_gym.rungs.spans`; viscosity_span ≤ 8 on
+            chemoEH, ≤ 2.5 on decoupled, whose beat ignores Sp; the phase rung's table says).
         max_curvature: |C| at action ±1 (> 0).
         points: arclength nodes of the solver (51 by default: beat R² > 0.999 against 201).
         integrator: "bdf" (compiled, default) or "ida" (SUNDIALS IDA); see SolverOptions.

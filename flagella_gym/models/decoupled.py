@@ -1,6 +1,11 @@
 """The decoupled swimmer: the RD beat (:class:`~.rd.RDModel`'s DAE) moved as a rigid body by
 resistive-force theory (:class:`~.bodies.RigidBody`).  Valid in the decoupling region
-(Sp ≈ 1), where viscous moments barely shape the beat."""
+(Ĥ < 5 %), where viscous moments barely shape the beat.
+
+Sp is inert here: the RD beat has no viscous term, and every drag of the rigid-body balance
+(flagellum and head) scales with Sp⁴, so the zero-force, zero-torque velocities of a given beat
+do not depend on it.  The envs therefore refuse a viscosity span that leaves the decoupling
+region on this rung (:mod:`flagella_gym.rungs.spans`); chemoEH is the rung where Sp acts."""
 
 from __future__ import annotations
 

@@ -29,7 +29,7 @@ class MechanisticRung:
                 spans: tuple[float, float, float]) -> None:
         """Spans within the documented maxima (:mod:`.spans`; ValueError naming the span
         otherwise); the limit cycle is computed (and cached) on demand."""
-        check_spans(*spans)
+        check_spans(*spans, model=self.name)
 
     def start(self, params: SwimmerParams, options: SolverOptions,
               spans: tuple[float, float, float], phase: int, heading: float) -> Simulation:
