@@ -94,6 +94,24 @@ def test_interleaved_rounds_come_after_untimed_warmup_rounds_in_order():
         interleaved({"a": case("a")}, repeats=1, warmup=-1)
 
 
+def test_sliced_rounds_alternate_the_cases_slice_by_slice_and_sum_them():
+    """interleaved_slices: within a round the cases advance one slice each in turn (a case
+    that has finished drops out), a case's measurement is the sum of its slices, and warm-up
+    rounds are run and dropped."""
+    from flagella_gym.bench.repeats import interleaved_slices
+    calls: list[str] = []
+
+    def case(name, slices):
+        def run():
+            for k in range(slices):
+                calls.append(f"{name}{k}")
+                yield float(k + 1)
+        return run
+    out = interleaved_slices({"a": case("a", 3), "b": case("b", 1)}, repeats=2, warmup=1)
+    assert calls == ["a0", "b0", "a1", "a2"] * 3
+    assert out == {"a": [6.0, 6.0], "b": [1.0, 1.0]}
+
+
 def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch, tmp_path):
     """`bench cli --json`: help_s, simulate_s, import_s as medians of fresh processes, each
     with its spread, from the rounds it reports.  The costly simulate and libraries cases are

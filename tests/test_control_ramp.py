@@ -1,6 +1,7 @@
 """Ramped control switches (flagella_gym.simulation.control_ramp): the stages, the retry after a
 switch the solver cannot make at once, and what a ramp does to a switch that needs none."""
 
+import dataclasses
 import math
 import pickle
 
@@ -43,17 +44,53 @@ def test_a_ramp_takes_at_most_half_of_a_short_interval():
 @pytest.fixture
 def abrupt_switch(saved_chemoeh_switch) -> tuple[Snapshot, SwimmerParams]:
     """A chemoEH state of the maxima stress case (activity, viscosity, asymmetry spans 3, 2,
-    1.5; 0.05 τ steps) just before μa fell 9× (6000 → 667) at Sp = 2, C = 1.5: the
-    instantaneous switch fails within 1e-3 τ (error test at h ~ 1e-19 in the IDA window)."""
+    1.5; 0.05 τ steps) just before μa fell 9× (6000 → 667) at Sp = 2, C = 1.5, where the
+    solver once failed."""
     return saved_chemoeh_switch("chemoeh_abrupt_switch")
 
 
-def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped(abrupt_switch):
+def _refuse_ida_windows(monkeypatch) -> None:
+    """The BDF solver's IDA window refused: where BDF and its fresh start both collapse, the
+    advance fails (a switch the solver cannot make at once)."""
+    from flagella_gym.numerics.bdf import BDFSolver
+
+    def refuse(self):
+        raise SolverFailure("IDA window refused", self.t)
+    monkeypatch.setattr(BDFSolver, "_open_ida_window", refuse)
+
+
+def _abrupt(snap: Snapshot, after: SwimmerParams) -> Simulation:
+    """``snap`` restored and switched to ``after`` with no state to go back to (the switch
+    stays abrupt)."""
+    sim = Simulation.restore(snap)
+    sim.set_params(after)
+    sim.forget_switch()
+    return sim
+
+
+def test_the_detached_start_passes_a_switchs_collapse_in_bdf_alone(abrupt_switch, monkeypatch):
+    """The switch collapses a motor team; BDF's detached start (docs/model.md §7.5) passes
+    it with neither an IDA window nor a ramp.  Without stiff decay BDF cannot, and only the
+    IDA window does."""
     snap, after = abrupt_switch
-    instant = Simulation.restore(snap)
-    instant.set_params(after)
-    instant.forget_switch()            # no state to go back to: the switch stays abrupt
-    assert instant.try_advance(snap.t + 0.05) != ""
+    sim = _abrupt(snap, after)
+    assert sim.try_advance(snap.t + 0.05) == ""
+    assert sim.statistics()["ida_fallbacks"] == 0 and sim.statistics()["ramped_switches"] == 0
+    plain = dataclasses.replace(snap, options=dataclasses.replace(snap.options, stiff_decay=0.0))
+    sim = _abrupt(plain, after)
+    assert sim.try_advance(snap.t + 0.05) == ""
+    assert sim.statistics()["ida_fallbacks"] >= 1
+    _refuse_ida_windows(monkeypatch)
+    assert "IDA window refused" in _abrupt(plain, after).try_advance(snap.t + 0.05)
+
+
+def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped(abrupt_switch, monkeypatch):
+    """Without stiff decay and with the IDA window refused, the abrupt switch fails; the
+    Simulation makes it again from the state before it, ramped."""
+    snap, after = abrupt_switch
+    snap = dataclasses.replace(snap, options=dataclasses.replace(snap.options, stiff_decay=0.0))
+    _refuse_ida_windows(monkeypatch)
+    assert "IDA window refused" in _abrupt(snap, after).try_advance(snap.t + 0.05)
 
     retried = Simulation.restore(snap)
     retried.set_params(after)

@@ -35,7 +35,7 @@ import math
 import numba
 import numpy as np
 
-from ..physics.residuals import model_relaxation
+from ..physics.residuals import model_detached_start, model_relaxation
 from .bdf_newton import NEWTON_MAXITER, solve_corrector
 from .bdf_newton import _difference_jacobian, _factor  # noqa: F401  (tests read them)
 from .bdf_state import (C_ERR, C_JAC, C_LU, C_NEWTON, C_RES, C_STEPS,  # noqa: F401
@@ -59,6 +59,11 @@ MIN_STEP = 1e-300
 #: A bound-constrained unknown whose relaxation rate at the last accepted state has K·h at
 #: least this is a candidate for a detached start (see :func:`_detached_guess`).
 RUNAWAY_KH = 0.01
+#: A model without detached starts at all times stops taking them after this many detached
+#: retries have failed the error test since the last step that passed at its first try (or
+#: the last restart): where a team chatters between its quasi-steady branch and 0 they only
+#: cost steps (:func:`_retry_detached`).
+DETACHED_FAILS_MAX = 2
 #: At the time-resolution floor (h = 2 ulp(t)), the stiff-decay threshold on K·h (see
 #: :func:`_stiff_mask`).
 FLOOR_KH = 1.0
@@ -295,11 +300,15 @@ def _rates_at(cfg, y, rates):
 @numba.njit(cache=True)
 def _retry_detached(cfg, st, w, h) -> bool:
     """Whether a failed try at step h is to be retried from a detached start (written to
-    ``w.guess``): stiff decay is on and :func:`_detached_guess` moves some unknown.  The
-    rates at the last accepted state D[0] are evaluated at most once per step
-    (``w.rates_last``)."""
-    return cfg.stiff_kh > 0.0 and _detached_guess(
-        cfg, w, _rates_at(cfg, st.D[0], w.rates_last), h) > 0
+    ``w.guess``): stiff decay is on, the model takes detached starts now (always, or while
+    fewer than :data:`DETACHED_FAILS_MAX` have failed the error test since the last clean step:
+    :func:`~flagella_gym.physics.residuals.model_detached_start`) and :func:`_detached_guess`
+    moves some unknown.  The rates at the last accepted state D[0] are evaluated at most once
+    per step (``w.rates_last``)."""
+    if cfg.stiff_kh <= 0.0 or not (model_detached_start(cfg.model)
+                                   or st.sc[0].n_detached_fails < DETACHED_FAILS_MAX):
+        return False
+    return _detached_guess(cfg, w, _rates_at(cfg, st.D[0], w.rates_last), h) > 0
 
 
 @numba.njit(cache=True, inline="always")
@@ -421,8 +430,10 @@ def _step(cfg, st, w):
     current_jac = False     # the Jacobian was evaluated during this step
     n_fail = 0              # failed tries in a row (not counting detached retries)
     jump = False            # this try starts Newton from a detached guess (_detached_guess)
+    tries = 0
     w.rates_last[0] = np.nan    # the rates at D[0], when first needed (_rates_at)
     while True:
+        tries += 1
         if h < min_step:
             s.h = h         # keep (D, h, order) consistent for a hand-over from here
             s.order = order
@@ -450,6 +461,8 @@ def _step(cfg, st, w):
         negative = _below_bound(cfg.nonneg, w.y, w.scale)
         if error_norm > 1.0 or negative:
             st.cnt[C_ERR] += 1
+            if jump:
+                s.n_detached_fails += 1
             jump, n_fail = _retry_or_count(cfg, st, w, h, jump, n_fail)
             if not jump:
                 factor = _error_cut_factor(cfg, error_norm, negative, safety, order, h, n_fail,
@@ -457,6 +470,8 @@ def _step(cfg, st, w):
                 order, h = _cut_step(st, w, order, h, n_fail, factor)
             continue
         break
+    if jump or tries == 1:      # a detached retry passed, or the step at its first try
+        s.n_detached_fails = 0
     _accept(st, w.d, order, t_new)
     _choose_order_and_step(st, w, order, h, error_norm, safety, mask, count)
     return OK

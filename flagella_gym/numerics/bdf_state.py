@@ -42,6 +42,7 @@ SCALARS = np.dtype([
     ("c_last", np.float64),         # c of the last Newton solve
     ("order", np.int64),            # BDF order k (1 … MAX_ORDER) of the next step
     ("n_equal_steps", np.int64),    # steps accepted at this step size and order
+    ("n_detached_fails", np.int64), # detached retries failing the error test since a clean step
     ("jac_valid", np.bool_),        # the Jacobian halves fy, fyp may be used
     ("start", np.bool_),            # the first step size is still to choose (after a restart)
 ], align=True)

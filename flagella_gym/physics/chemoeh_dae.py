@@ -189,8 +189,8 @@ def jacobian(t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray, uband: int,
     is written as 0), so the set written never changes; entries off it are left as they are:
     zero.  One pass in place of the 17 residual calls of a grouped difference-quotient
     Jacobian; differentiates the floored drag and the capped exponents as the residual
-    evaluates them.  The BDF kernel does not use it yet: with it the corrector stalls at tight
-    tolerances (docs/model.md §7.3)."""
+    evaluates them.  The BDF kernel refreshes it with every factorisation (docs/model.md
+    §7.3 for what it changed, and the limit it needs on detached starts)."""
     _jacobian_head_first(y[::-1], yp[::-1], p, uband, fy[::-1], fyp[::-1])
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from . import chemoeh_dae, rd_dae
 
 __all__ = ["RD", "CHEMOEH", "model_residual", "model_has_jacobian", "model_jacobian",
+           "model_detached_start",
            "model_relaxation", "model_number"]
 
 RD, CHEMOEH = 0, 1
@@ -31,7 +32,25 @@ def model_residual(model: int, t: float, y: np.ndarray, yp: np.ndarray, r: np.nd
 
 @numba.njit(cache=True)
 def model_has_jacobian(model: int) -> bool:
-    """Whether model ``model`` writes out its exact Jacobian (:func:`model_jacobian`)."""
+    """Whether model ``model`` writes out its exact Jacobian (:func:`model_jacobian`): RD and
+    chemoEH do; the kernel's difference quotients are for a model that does not."""
+    return model == RD or model == CHEMOEH
+
+
+@numba.njit(cache=True)
+def model_detached_start(model: int) -> bool:
+    """Whether the BDF kernel may retry a failed try of model ``model`` from a detached start
+    (:func:`~flagella_gym.numerics.bdf_kernel._detached_guess`, part of stiff decay) however
+    often such retries have failed; a model for which this is False stops after
+    ``bdf_kernel.DETACHED_FAILS_MAX`` of them failed the error test since the last step that
+    passed at its first try (or the last restart).
+
+    RD: True.  chemoEH: False.  With its exact Jacobian, Newton from the predictor reaches a
+    slowly detaching tip team's quasi-steady branch by itself, and the detached start there
+    made the team chatter between that branch and 0 (one Newton and one error-test failure
+    per step at h ≈ 4e-8 τ: 66 000 steps in 0.3 τ of the bull-sperm run at rtol 1e-9, then a
+    failure); but the runaways after a switch or at low activity still need it
+    (docs/model.md §7.3, §7.5)."""
     return model == RD
 
 
@@ -39,10 +58,12 @@ def model_has_jacobian(model: int) -> bool:
 def model_jacobian(model: int, t: float, y: np.ndarray, yp: np.ndarray, p: np.ndarray,
                    uband: int, fy: np.ndarray, fyp: np.ndarray) -> bool:
     """The exact band Jacobians ∂F/∂y, ∂F/∂y' of model ``model`` into fy, fyp (the BDF
-    kernel's storage), if it has them written out (RD); False if not (chemoEH), and the
+    kernel's storage), if it has them written out (RD, chemoEH: True); False if not, and the
     kernel takes difference quotients."""
     if model == RD:
         rd_dae.jacobian(t, y, yp, p, uband, fy, fyp)
+    elif model == CHEMOEH:
+        chemoeh_dae.jacobian(t, y, yp, p, uband, fy, fyp)
     return model_has_jacobian(model)
 
 
