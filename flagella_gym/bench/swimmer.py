@@ -3,7 +3,7 @@
 Same run for all three (bull-sperm set, Sp = 1, paper's start, default 60 τ, 101 points,
 rtol 1e-6, output every 0.01 τ).  On the default integrator (compiled BDF) the three runs are
 repeated in interleaved rounds, and within a round advanced in slices of :data:`SLICE_TAU`
-in turn (RD 0–2 τ, chemoEH 0–2 τ, decoupled 0–2 τ, RD 2–4 τ, …; :mod:`.repeats`), so the
+in turn (RD 0–10 τ, chemoEH 0–10 τ, decoupled 0–10 τ, RD 10–20 τ, …; :mod:`.repeats`), so the
 three share the machine's drift within the round as well as across rounds.  Each ratio is the
 median of the per-round ratios, with its spread (max − min) beside it; one untimed round goes
 first (:data:`WARMUP_ROUNDS`, :mod:`.repeats` says why).  A run in slices takes the same steps
@@ -31,8 +31,9 @@ __all__ = ["run_swimmer_bench"]
 MODELS = ("rd", "chemoeh", "decoupled")
 #: untimed full rounds before the timed ones
 WARMUP_ROUNDS = 1
-#: length of one slice of a run in an interleaved round, τ
-SLICE_TAU = 2.0
+#: length of one slice of a run in an interleaved round, τ.  Each slice makes its own output
+#: Dataset (~15 ms); in 2 τ slices that added 6-15 % to RD's 60 τ, in 10 τ slices ~2 %.
+SLICE_TAU = 10.0
 #: output interval of the runs, τ
 SAVE_EVERY = 0.01
 
