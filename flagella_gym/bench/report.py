@@ -79,8 +79,9 @@ SECTIONS: dict[str, Section] = {
          Row("paper-grid sample size", "grid_sample.n", "{}", "all complete"))),
     "swimmer": Section(
         "Swimmer cost", "RD, chemoEH and the decoupled swimmer at the bull-sperm set, Sp = 1, "
-        "60 τ each by default, in interleaved rounds in the same process (BDF; ratios and τ per second "
-        "are medians over the rounds, spreads max − min), then once each on IDA.",
+        "60 τ each by default, in interleaved rounds in the same process, each round's three runs "
+        "advanced in 10 τ slices in turn (BDF; ratios and τ per second are medians over the "
+        "rounds, spreads max − min), then once each on IDA.",
         (Row("RD, τ per second", "rd_tau_per_s", "{:.1f}", "≥ 20"),
          Row("chemoEH, τ per second", "chemoeh_tau_per_s", "{:.2f}", "≥ 5"),
          Row("decoupled, τ per second", "decoupled_tau_per_s", "{:.1f}"),
