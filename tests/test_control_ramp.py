@@ -59,6 +59,11 @@ def _refuse_ida_windows(monkeypatch) -> None:
     monkeypatch.setattr(BDFSolver, "_open_ida_window", refuse)
 
 
+def _without_stiff_decay(snap: Snapshot) -> Snapshot:
+    """``snap`` with stiff decay off (no detached starts: BDF cannot pass a collapse itself)."""
+    return dataclasses.replace(snap, options=dataclasses.replace(snap.options, stiff_decay=0.0))
+
+
 def _abrupt(snap: Snapshot, after: SwimmerParams) -> Simulation:
     """``snap`` restored and switched to ``after`` with no state to go back to (the switch
     stays abrupt)."""
@@ -76,7 +81,7 @@ def test_the_detached_start_passes_a_switchs_collapse_in_bdf_alone(abrupt_switch
     sim = _abrupt(snap, after)
     assert sim.try_advance(snap.t + 0.05) == ""
     assert sim.statistics()["ida_fallbacks"] == 0 and sim.statistics()["ramped_switches"] == 0
-    plain = dataclasses.replace(snap, options=dataclasses.replace(snap.options, stiff_decay=0.0))
+    plain = _without_stiff_decay(snap)
     sim = _abrupt(plain, after)
     assert sim.try_advance(snap.t + 0.05) == ""
     assert sim.statistics()["ida_fallbacks"] >= 1
@@ -88,7 +93,7 @@ def test_a_switch_the_solver_cannot_make_at_once_is_made_ramped(abrupt_switch, m
     """Without stiff decay and with the IDA window refused, the abrupt switch fails; the
     Simulation makes it again from the state before it, ramped."""
     snap, after = abrupt_switch
-    snap = dataclasses.replace(snap, options=dataclasses.replace(snap.options, stiff_decay=0.0))
+    snap = _without_stiff_decay(snap)
     _refuse_ida_windows(monkeypatch)
     assert "IDA window refused" in _abrupt(snap, after).try_advance(snap.t + 0.05)
 
