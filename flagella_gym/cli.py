@@ -192,6 +192,13 @@ def _cmd_bench_env(args: argparse.Namespace) -> int:
         args)
 
 
+def _cmd_bench_rollouts(args: argparse.Namespace) -> int:
+    from .bench.rollouts import run_rollouts_bench
+    return _bench_done("rollouts", run_rollouts_bench(
+        envs=args.envs, steps=args.steps, repeats=args.repeats,
+        log=(lambda *_: None) if args.json else print), args)
+
+
 def _cmd_bench_cli(args: argparse.Namespace) -> int:
     from .bench.cli_startup import run_cli_bench
     return _bench_done("cli", run_cli_bench(
@@ -309,18 +316,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     env_kwargs = dict(base.env_kwargs)
     if args.model:
         env_kwargs["model"] = args.model
-    # the array vector env is the phase rung's; a mechanistic rung trains on workers
-    vector_env = base.vector_env and env_kwargs.get("model") == "phase"
+    # the array vector env is the phase rung's, in this process; a mechanistic rung trains
+    # on SubprocVecEnv workers, and a Dask cluster hosts single envs of any rung
+    vector_env = (base.vector_env and env_kwargs.get("model") == "phase"
+                  and args.workers is None and args.scheduler is None)
     changes = {"env_kwargs": env_kwargs, "vector_env": vector_env, **{k: v for k, v in (
         ("total_timesteps", args.timesteps), ("n_envs", args.n_envs), ("seed", args.seed),
         ("algorithm", args.algorithm), ("warm_start_episodes", args.warm_start))
         if v is not None}}
-    if args.algorithm == "sac" and base.algorithm != "sac":
+    if args.algorithm and args.algorithm != base.algorithm and "sac" in (args.algorithm,
+                                                                          base.algorithm):
         changes["hyperparams"] = {}  # PPO's rollout settings mean nothing to SAC
         changes.setdefault("warm_start_episodes", 0)
     config = dataclasses.replace(base, **changes)
     start = time.perf_counter()
-    path = train(config, args.out, progress=not args.no_progress)
+    path = train(config, args.out, progress=not args.no_progress, workers=args.workers,
+                 scheduler=args.scheduler)
     _emit({"model": os.path.abspath(path), "config": dataclasses.asdict(config),
            "wall_time_s": time.perf_counter() - start})
     return 0
@@ -340,7 +351,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     policies = {"shipped": ("shipped", policy), "scripted": ("scripted", None),
                 "random": ("random", args.seed)}
     results = compare_policies(policies, config.env_id, env_kwargs, args.episodes, args.seed,
-                               workers=args.workers, progress=not args.json)
+                               workers=args.workers, progress=not args.json,
+                               scheduler=args.scheduler)
     table = {name: summarize_outcomes(out) for name, out in results.items()}
     if not args.json:
         print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}")
@@ -544,6 +556,15 @@ def _bench_args(bench: argparse.ArgumentParser) -> None:
                         "(cost ratio, R² of the modes against 100 τ; key early_stop)")
     bsweep.set_defaults(func=_cmd_bench_sweep)
 
+    broll = bench_kinds.add_parser("rollouts", help="SB3 rollouts on Dask workers (DaskVecEnv), "
+                                   "1 and 2 workers, against SubprocVecEnv")
+    _add_json(broll)
+    _add_save(broll)
+    broll.add_argument("--envs", type=int, default=16, help="decoupled envs in the vector env")
+    broll.add_argument("--steps", type=int, default=50, help="lock steps per round")
+    _add_repeats(broll, 3, "interleaved rounds of the three vector envs (medians reported)")
+    broll.set_defaults(func=_cmd_bench_rollouts)
+
     bcli = bench_kinds.add_parser("cli", help="start-up cost of the command line: --help, a "
                                   "0.1 τ simulate, import flagella_gym (fresh processes)")
     _add_json(bcli)
@@ -611,7 +632,8 @@ def _train_args(tr: argparse.ArgumentParser) -> None:
                          "override it")
     tr.add_argument("--model", choices=("phase", "decoupled", "chemoeh"),
                     help="swimmer model (the rung trained on)")
-    tr.add_argument("--algorithm", choices=("ppo", "sac"))
+    tr.add_argument("--algorithm", choices=("ppo", "sac", "ppo_lstm"),
+                    help="ppo_lstm: sb3-contrib's RecurrentPPO (rl-zoo3's name for it)")
     tr.add_argument("--timesteps", type=int, help="total env steps")
     tr.add_argument("--n-envs", type=int, help="envs: swimmers of the vector env, or "
                     "SubprocVecEnv workers (shipped: 64 phase swimmers in one vector env)")
@@ -619,6 +641,12 @@ def _train_args(tr: argparse.ArgumentParser) -> None:
     tr.add_argument("--warm-start", type=int, metavar="EPISODES",
                     help="scripted-controller episodes to clone before PPO (shipped: 0, from scratch)")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    where = tr.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="put the envs on an embedded Dask cluster of N worker processes "
+                       "(default: SubprocVecEnv, or the phase rung's array env)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="put the envs on the workers "
+                       "of a running Dask scheduler (e.g. dask-jobqueue on SLURM)")
     tr.set_defaults(func=_cmd_train)
 
 
@@ -629,7 +657,12 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.add_argument("--model", choices=("phase", "decoupled", "chemoeh"), default="decoupled",
                     help="the rung to evaluate on (any: a policy runs unchanged on each)")
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
-    ev.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    where = ev.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                       help="episodes spread over N processes (an embedded Dask cluster when "
+                       "N > 1; default: the cores); outcomes do not depend on N")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="spread the episodes over a running Dask scheduler's workers")
     ev.add_argument("--plot", help="write a PNG of the comparison")
     _add_json(ev, "table")
     _add_save(ev)

@@ -190,6 +190,26 @@ def csv_time_axis_off():
         return wave
     waveforms.load_waveform = load_waveform
 
+def lost_episode_unflagged():
+    from flagella_gym.agents import dask_vec_env as m
+    orig = m.DaskVecEnv._lost_episode
+    def lost(self, i, hung):
+        obs, reward, done, info, reset_info = orig(self, i, hung)
+        info.pop(m.WORKER_LOST)
+        return obs, reward, done, info, reset_info
+    m.DaskVecEnv._lost_episode = lost
+
+
+def lost_episode_ends_at_the_new_start():
+    from flagella_gym.agents import dask_vec_env as m
+    orig = m.DaskVecEnv._lost_episode
+    def lost(self, i, hung):
+        obs, reward, done, info, reset_info = orig(self, i, hung)
+        info["terminal_observation"] = obs   # the new env's first observation, not the last one
+        return obs, reward, done, info, reset_info
+    m.DaskVecEnv._lost_episode = lost
+
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -213,6 +233,8 @@ MUTANTS = {
     "gaussian_width_distance": "tests/test_env_tasks.py::test_gaussian_field_concentration_at_the_head",
     "refinement_stands_still": "tests/test_sweeps.py::test_fit_finds_the_grid_neighbours_of_an_off_grid_beat_and_refinement_moves_toward_it",
     "csv_time_axis_off": "tests/test_sweeps.py::test_csv_and_mat_waveforms_fit_like_the_npz",
+    "lost_episode_unflagged": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
+    "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
 }
 
 

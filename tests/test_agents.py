@@ -184,15 +184,17 @@ def test_the_recipes_are_rl_zoo3_files_of_the_configs_they_describe():
     shipped = load_recipe(str(ROOT / "agents" / "chemotaxis-ppo.yml"))
     assert shipped == SHIPPED_CONFIG == policy_config(SHIPPED_POLICY)
     assert load_recipe(str(ROOT / "agents" / "chemotaxis-decoupled-ppo.yml")) == TrainConfig()
-    from stable_baselines3 import PPO
-    ppo_arguments = set(inspect.signature(PPO).parameters)
+    from flagella_gym.agents.training import algorithm_class
     for path in sorted((ROOT / "agents").glob("*.yml")):
         data = yaml.safe_load(path.read_text())
         assert set(data[RECIPE_BLOCK]) <= set(OWN_KEYS), path.name
         (env_id, block), = ((k, v) for k, v in data.items() if k != RECIPE_BLOCK)
         assert env_id in gym.registry
+        arguments = set(inspect.signature(algorithm_class(data[RECIPE_BLOCK]["algorithm"]))
+                        .parameters)
         rest = set(block) - {"n_timesteps", "n_envs", "policy", "env_kwargs"}
-        assert rest <= ppo_arguments, (path.name, rest - ppo_arguments)
+        assert rest <= arguments, (path.name, rest - arguments)
+        assert load_recipe(str(path)).algorithm == data[RECIPE_BLOCK]["algorithm"]
 
 
 def test_train_reads_a_recipe_file(tmp_path, capsys):

@@ -7,9 +7,10 @@ trained SB3 model or a scripted controller from :mod:`.controllers`.  Episodes u
 
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -43,8 +44,10 @@ def run_episode(env: gym.Env, policy, seed: int, deterministic: bool = True,
         policy.reset()
     total, steps, done = 0.0, 0, False
     episode_start = np.array([True])
+    state = None   # a recurrent policy's memory (sb3-contrib's RecurrentPPO), None otherwise
     while not done:
-        action, _ = policy.predict(obs, episode_start=episode_start, deterministic=deterministic)
+        action, state = policy.predict(obs, state=state, episode_start=episode_start,
+                                       deterministic=deterministic)
         episode_start = np.array([False])
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
@@ -118,29 +121,36 @@ def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeO
 
 def compare_policies(policies: dict[str, tuple[str, Any]], env_id: str, env_kwargs: dict,
                      episodes: int, seed: int = 0, workers: int = 1,
-                     progress: bool = False) -> dict[str, list[EpisodeOutcome]]:
-    """Every policy on seeds ``seed … seed + episodes − 1``; episodes spread over ``workers``
-    processes.  Results do not depend on ``workers``."""
+                     progress: bool = False, scheduler: str | None = None
+                     ) -> dict[str, list[EpisodeOutcome]]:
+    """Every policy on seeds ``seed … seed + episodes − 1``.
+
+    ``workers`` > 1 spreads the episodes over an embedded Dask cluster of that many processes,
+    ``scheduler`` over a running one (policy files must be on a filesystem its workers see).
+    An episode is a pure function of its policy and seed, so the outcomes do not depend on
+    where they ran, and an episode whose worker is lost is simply run again elsewhere (Dask
+    reschedules it).
+    """
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer in [1, inf), got {episodes!r}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer in [1, inf), got {workers!r}")
     tasks = [(name, spec, env_id, env_kwargs, seed + i)
              for name, spec in policies.items() for i in range(episodes)]
     results: dict[str, list[EpisodeOutcome]] = {name: [] for name in policies}
-    if workers <= 1:
-        done = map(_one_episode, tasks)
-        pool = None
-    else:
-        import multiprocessing as mp
-        pool = mp.get_context("forkserver").Pool(workers)
-        done = pool.imap_unordered(_one_episode, tasks)
-    try:
+    with contextlib.ExitStack() as stack:
+        if workers == 1 and scheduler is None:
+            done: Iterable = map(_one_episode, tasks)
+        else:
+            from distributed import as_completed
+
+            from ..sweeps.dask_driver import client_for
+            client = stack.enter_context(client_for(scheduler, workers))
+            futures = client.map(_one_episode, tasks, pure=False)
+            done = (future.result() for future in as_completed(futures))
         if progress:
             from tqdm.auto import tqdm
             done = tqdm(done, total=len(tasks), unit="episode")
         for name, outcome in done:
             results[name].append(outcome)
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
     return {name: sorted(out, key=lambda o: o.seed) for name, out in results.items()}

@@ -32,7 +32,7 @@ from typing import Any
 
 import yaml
 
-from .training import TrainConfig
+from .training import ALGORITHMS, TrainConfig
 
 __all__ = ["load_recipe", "recipe_yaml", "OWN_KEYS", "RECIPE_BLOCK"]
 
@@ -63,9 +63,12 @@ def load_recipe(path: str) -> TrainConfig:
     if unknown:
         raise ValueError(f"config: {path}: the {RECIPE_BLOCK!r} block takes {OWN_KEYS}, got "
                          f"{unknown}")
-    policy = block.pop("policy", POLICY)
-    if policy != POLICY:
-        raise ValueError(f"config: {path}: policy must be {POLICY!r}, got {policy!r}")
+    algorithm = own.get("algorithm", "ppo")
+    expected = ALGORITHMS[algorithm][1] if algorithm in ALGORITHMS else POLICY
+    policy = block.pop("policy", expected)
+    if policy != expected:
+        raise ValueError(f"config: {path}: policy must be {expected!r} for algorithm "
+                         f"{algorithm!r}, got {policy!r}")
     if "n_timesteps" not in block:
         raise ValueError(f"config: {path}: the {env_id!r} block needs n_timesteps")
     config = TrainConfig(env_id=env_id, env_kwargs=dict(block.pop("env_kwargs", None) or {}),
@@ -79,7 +82,8 @@ def load_recipe(path: str) -> TrainConfig:
 def recipe_yaml(config: TrainConfig, comment: str = "") -> str:
     """``config`` as a recipe file's text (``comment`` lines first, each prefixed ``# ``)."""
     block: dict[str, Any] = {"n_timesteps": config.total_timesteps, "n_envs": config.n_envs,
-                             "policy": POLICY, "env_kwargs": dict(config.env_kwargs),
+                             "policy": ALGORITHMS[config.algorithm][1],
+                             "env_kwargs": dict(config.env_kwargs),
                              **config.hyperparams}
     data = {config.env_id: block, RECIPE_BLOCK: {k: getattr(config, k) for k in OWN_KEYS}}
     head = "".join(f"# {line}\n".replace("# \n", "#\n") for line in comment.splitlines())

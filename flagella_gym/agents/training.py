@@ -7,14 +7,19 @@ With ``vector_env`` the ``n_envs`` swimmers are one ``gym.make_vec`` env in this
 through the :class:`~.vec_env.SB3VecEnv` adapter (the phase rung steps them as arrays: the
 shipped policy's recipe); otherwise they run in ``SubprocVecEnv`` workers (one process per env,
 each with one torch/BLAS thread: on this class of machine extra threads make PPO several times
-slower).  A run folder holds ``config.json`` (the config, plus ``rungs``: the rung(s) trained
-on), ``checkpoints/`` (every ``checkpoint_every`` steps), ``progress.csv`` (SB3's logger) and
+slower), or, given ``workers`` or ``scheduler``, on the workers of a Dask cluster
+(:class:`~.dask_vec_env.DaskVecEnv`: an embedded one of ``workers`` processes, or any
+scheduler by address, e.g. workers started on SLURM with dask-jobqueue).
+
+A run folder holds ``config.json`` (the config, plus ``rungs``: the rung(s) trained on),
+``checkpoints/`` (every ``checkpoint_every`` steps), ``progress.csv`` (SB3's logger) and
 ``model.zip`` at the end.  Calling :func:`train` again on the same folder resumes from the
 newest checkpoint and trains only the missing steps.
 """
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import json
 import os
@@ -23,12 +28,27 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
 __all__ = ["TrainConfig", "train", "load_policy", "SHIPPED_CONFIG", "SHIPPED_POLICY",
-           "policy_config"]
+           "policy_config", "ALGORITHMS", "algorithm_class"]
 
 # The trained chemotaxis policy that ships with the package (model.zip + config.json).
 SHIPPED_POLICY = os.path.join(os.path.dirname(__file__), "policies", "chemotaxis-ppo", "model.zip")
 
-ALGORITHMS = ("ppo", "sac")
+#: algorithm -> (its SB3 class as "module:Class", its policy's name); the names are
+#: rl-zoo3's ``--algo`` names, so a recipe reads the same in both
+ALGORITHMS: dict[str, tuple[str, str]] = {
+    "ppo": ("stable_baselines3:PPO", "MlpPolicy"),
+    "sac": ("stable_baselines3:SAC", "MlpPolicy"),
+    "ppo_lstm": ("sb3_contrib:RecurrentPPO", "MlpLstmPolicy"),   # sb3-contrib's recurrent PPO
+}
+
+
+def algorithm_class(algorithm: str):
+    """The SB3 class of ``algorithm`` (a key of :data:`ALGORITHMS`)."""
+    import importlib
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {tuple(ALGORITHMS)}, got {algorithm!r}")
+    module, name = ALGORITHMS[algorithm][0].split(":")
+    return getattr(importlib.import_module(module), name)
 
 
 @dataclass(frozen=True)
@@ -51,7 +71,8 @@ class TrainConfig:
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
-            raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
+            raise ValueError(f"algorithm must be one of {tuple(ALGORITHMS)}, got "
+                             f"{self.algorithm!r}")
         if not isinstance(self.warm_start_episodes, int) or self.warm_start_episodes < 0:
             raise ValueError("warm_start_episodes must be an integer in [0, inf), got "
                              f"{self.warm_start_episodes!r}")
@@ -78,8 +99,16 @@ def _env_factory(config: TrainConfig, rank: int) -> Callable:
     return make
 
 
-def _make_venv(config: TrainConfig):
-    """The training envs: one vector env through the SB3 adapter, or one worker per env."""
+def _make_venv(config: TrainConfig, client=None):
+    """The training envs: one vector env through the SB3 adapter, sub-envs on the workers of
+    ``client``'s Dask cluster, or one SubprocVecEnv process per env."""
+    if client is not None:
+        if config.vector_env:
+            raise ValueError("workers/scheduler: the phase rung's array vector env "
+                             "(vector_env: true) runs in one process; a Dask cluster hosts "
+                             "single envs (set vector_env: false in the recipe)")
+        from .dask_vec_env import DaskVecEnv
+        return DaskVecEnv([_env_factory(config, i) for i in range(config.n_envs)], client)
     if config.vector_env:
         import gymnasium as gym
         from gymnasium.vector import AutoresetMode
@@ -106,32 +135,53 @@ def _latest_checkpoint(folder: str) -> tuple[str, int] | None:
 
 
 def train(config: TrainConfig, folder: str, progress: bool = True,
-          log: Callable[[str], None] = print) -> str:
-    """Train (or resume) into ``folder``; returns the path of the final ``model.zip``."""
-    config.validate()
-    _single_thread()
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecMonitor
+          log: Callable[[str], None] = print, workers: int | None = None,
+          scheduler: str | None = None) -> str:
+    """Train (or resume) into ``folder``; returns the path of the final ``model.zip``.
 
-    from .progress import TqdmCallback
+    ``workers`` (an embedded Dask cluster of that many processes) or ``scheduler`` (a running
+    one's address) put the sub-envs on Dask workers; neither: SubprocVecEnv or the array env.
+    The run folder and its results do not depend on where the envs ran.
+    """
+    config.validate()
+    if workers is not None and scheduler is not None:
+        raise ValueError("workers and scheduler: give one of them, not both")
+    _single_thread()
+    from stable_baselines3.common.vec_env import VecMonitor
     os.makedirs(folder, exist_ok=True)
     _write_config(config, folder)
     final = os.path.join(folder, "model.zip")
     if os.path.exists(final):
         log(f"{final} exists: training already finished")
         return final
-    venv = VecMonitor(_make_venv(config))
+    with contextlib.ExitStack() as stack:   # closes the envs, then the cluster
+        client = None
+        if workers is not None or scheduler is not None:
+            from ..sweeps.dask_driver import client_for
+            client = stack.enter_context(client_for(scheduler, workers or 1))
+        venv = VecMonitor(_make_venv(config, client))
+        stack.callback(venv.close)
+        _learn(config, folder, venv, final, progress, log)
+    return final
+
+
+def _learn(config: TrainConfig, folder: str, venv, final: str, progress: bool,
+           log: Callable[[str], None]) -> None:
+    """Make (or load the newest checkpoint of) the model, train the missing steps on
+    ``venv``, save ``final``."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.logger import configure
+
+    from .progress import TqdmCallback
     venv.seed(config.seed)
-    cls = PPO if config.algorithm == "ppo" else SAC
+    cls = algorithm_class(config.algorithm)
     latest = _latest_checkpoint(folder)
     if latest:
         model = cls.load(latest[0], env=venv, device="cpu")
         log(f"resuming from {latest[0]} ({latest[1]} steps)")
     else:
-        model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0,
-                    **config.hyperparams)
+        model = cls(ALGORITHMS[config.algorithm][1], venv, seed=config.seed, device="cpu",
+                    verbose=0, **config.hyperparams)
         if config.warm_start_episodes:
             _warm_start(model, config, log)
     log_path = os.path.join(folder, "progress.csv")
@@ -143,13 +193,9 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
                                     os.path.join(folder, "checkpoints"), name_prefix="model")]
     if progress:
         callbacks.append(TqdmCallback(config.total_timesteps, initial=done))
-    try:
-        model.learn(config.total_timesteps - done, callback=CallbackList(callbacks),
-                    reset_num_timesteps=False)
-        model.save(final)
-    finally:
-        venv.close()
-    return final
+    model.learn(config.total_timesteps - done, callback=CallbackList(callbacks),
+                reset_num_timesteps=False)
+    model.save(final)
 
 
 def _warm_start(model, config: TrainConfig, log: Callable[[str], None]) -> None:
@@ -196,12 +242,10 @@ def policy_config(model_path: str) -> TrainConfig | None:
 
 
 def load_policy(path: str):
-    """Load a trained SB3 model (PPO or SAC, from the run's ``config.json`` when present)."""
-    from stable_baselines3 import PPO, SAC
+    """Load a trained SB3 model (its algorithm from the run's ``config.json``; PPO without)."""
     _single_thread()
     config = policy_config(path)
-    algorithm = config.algorithm if config else "ppo"
-    return (PPO if algorithm == "ppo" else SAC).load(path, device="cpu")
+    return algorithm_class(config.algorithm if config else "ppo").load(path, device="cpu")
 
 
 #: The configuration the shipped policy was trained with (its ``config.json``; the same recipe

@@ -135,6 +135,28 @@ SECTIONS: dict[str, Section] = {
          Row("2-worker efficiency", "efficiency_2_workers", "{:.2f}"),
          Row("projected full paper sweep (5460 runs, 2 workers), minutes",
              "projected_full_sweep_min", "{:.0f}"))),
+    "rollouts": Section(
+        "Rollouts on Dask workers", "SB3 vector-env rollouts of decoupled Chemotaxis-v0 envs "
+        "(seeded, uniform random actions, in lock step as PPO collects them) on DaskVecEnv with "
+        "an embedded cluster of 1 and of 2 workers and on SubprocVecEnv (one process per env), "
+        "16 envs each, and 2-env ones of each for the overhead; in every round the cases take "
+        "turns 10 lock steps at a time (one untimed round first); medians over the rounds, "
+        "spreads max − min. docs/training.md says what bounds the speed-up.",
+        (Row("envs", "envs", "{}"),
+         Row("1 worker, env steps per second", "steps_per_s_1_worker", "{:.1f}"),
+         Row("2 workers, env steps per second", "steps_per_s_2_workers", "{:.1f}"),
+         Row("SubprocVecEnv, env steps per second", "steps_per_s_subproc", "{:.1f}"),
+         Row("2-worker speed-up", "speedup_2_workers", _times, "≥ 1.8×"),
+         Row("2-worker speed-up, spread over the rounds", "speedup_2_workers_spread",
+             "{:.2f}"),
+         Row("most a lock-step vector env can reach with these step times",
+             "lockstep_bound_2_workers", _times),
+         Row("coefficient of variation of one env's step time", "step_time_cv", "{:.2f}"),
+         Row("2 envs on 2 workers, time per step over SubprocVecEnv's, minus 1",
+             "overhead_vs_subproc", _pct, "≤ 10 %"),
+         Row("overhead, spread over the rounds", "overhead_vs_subproc_spread", _pct),
+         Row("all envs, time per step over SubprocVecEnv's (OS-balanced), minus 1",
+             "many_envs_vs_subproc", _pct))),
     "cli": Section(
         "Command-line start-up", "Fresh processes of the `flagella-gym` console script, "
         "interleaved round by round after one untimed round (numba's cache warm); medians, "
