@@ -210,6 +210,20 @@ def lost_episode_ends_at_the_new_start():
     m.DaskVecEnv._lost_episode = lost
 
 
+def evaluation_forgets_recurrent_state():
+    from flagella_gym.agents import evaluation
+    orig = evaluation.run_episode
+    def run_episode(env, policy, seed, deterministic=True, on_step=None):
+        class Forgetful:   # the policy's memory dropped before every step
+            def __getattr__(self, name):
+                return getattr(policy, name)
+            def predict(self, obs, state=None, episode_start=None, deterministic=True):
+                return policy.predict(obs, state=None, episode_start=episode_start,
+                                      deterministic=deterministic)
+        return orig(env, Forgetful(), seed, deterministic, on_step)
+    evaluation.run_episode = run_episode
+
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -233,6 +247,7 @@ MUTANTS = {
     "gaussian_width_distance": "tests/test_env_tasks.py::test_gaussian_field_concentration_at_the_head",
     "refinement_stands_still": "tests/test_sweeps.py::test_fit_finds_the_grid_neighbours_of_an_off_grid_beat_and_refinement_moves_toward_it",
     "csv_time_axis_off": "tests/test_sweeps.py::test_csv_and_mat_waveforms_fit_like_the_npz",
+    "evaluation_forgets_recurrent_state": "tests/test_agents.py::test_the_recurrent_policy_beats_the_feed_forward_one_under_sensing_noise",
     "lost_episode_unflagged": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
     "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
 }

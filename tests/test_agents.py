@@ -222,3 +222,27 @@ def test_train_reads_a_recipe_file(tmp_path, capsys):
     recipe.write_text(recipe.read_text().replace("seed: 0", "seed: 0\n  schedule: cosine"))
     assert main(["train", "--config", str(recipe), "--out", str(tmp_path / "b")]) == 2
     assert "schedule" in capsys.readouterr().err
+
+
+POLICIES = Path(flagella_gym.__file__).parent / "agents" / "policies"
+
+
+def test_the_recurrent_policy_beats_the_feed_forward_one_under_sensing_noise():
+    """The shipped sensing-noise pair (σ = 0.02, phase rung, the agents/chemotaxis-noise-*.yml
+    recipes, same budget): on 20 held-out seeds the LSTM policy, whose memory run_episode
+    carries from step to step, reaches the source in ≥ 18 of 20 and in ≥ 4 more than the
+    feed-forward one (docs/training.md: 1.00 against 0.52 on 200 seeds; the paired
+    difference's standard deviation over 20 seeds is ≈ 0.11, i.e. 2.2 episodes)."""
+    from flagella_gym.agents.recipes import load_recipe
+    from flagella_gym.agents.training import policy_config
+    paths = {name: str(POLICIES / f"chemotaxis-noise-{name}" / "model.zip")
+             for name in ("ppo", "lstm")}
+    for name, path in paths.items():
+        assert policy_config(path) == load_recipe(str(ROOT / "agents" /
+                                                      f"chemotaxis-noise-{name}.yml"))
+    config = policy_config(paths["lstm"])
+    assert config.algorithm == "ppo_lstm" and config.env_kwargs["sensing_noise"] > 0
+    results = compare_policies({name: ("trained", path) for name, path in paths.items()},
+                               CHEMOTAXIS, config.env_kwargs, episodes=20, seed=10_000)
+    success = {name: sum(o.success for o in out) for name, out in results.items()}
+    assert success["lstm"] >= 18 and success["lstm"] - success["ppo"] >= 4, success
