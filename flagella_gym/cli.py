@@ -234,7 +234,7 @@ def _cmd_bench_sweep(args: argparse.Namespace) -> int:
     from .bench.sweep import SWEEP_BENCH_SAMPLE, early_stop_effect, run_sweep_bench
     log = (lambda *_: None) if args.json else print
     sample = SWEEP_BENCH_SAMPLE if args.sample is None else args.sample
-    report = run_sweep_bench(sample=sample, seed=args.seed, log=log)
+    report = run_sweep_bench(sample=sample, seed=args.seed, repeats=args.repeats, log=log)
     if args.early_stop:
         report["early_stop"] = early_stop_effect(sample=args.early_stop, log=log)
     return _bench_done("sweep", report, args)
@@ -551,6 +551,7 @@ def _bench_args(bench: argparse.ArgumentParser) -> None:
                         help="paper-grid runs per measurement (default 48: in a smaller sample "
                              "one run can be half the work, which caps the 2-worker speedup)")
     bsweep.add_argument("--seed", type=int, default=0)
+    _add_repeats(bsweep, 3, "rounds of 1 and 2 workers in turn (default 3)")
     bsweep.add_argument("--early-stop", type=int, default=0, metavar="RUNS",
                         help="also measure the opt-in early stop on RUNS other grid runs "
                         "(cost ratio, R² of the modes against 100 τ; key early_stop)")

@@ -115,8 +115,9 @@ def test_sliced_rounds_alternate_the_cases_slice_by_slice_and_sum_them():
 def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch, tmp_path):
     """`bench cli --json`: help_s, simulate_s, import_s as medians of fresh processes, each
     with its spread, from the rounds it reports.  The costly simulate and libraries cases are
-    swapped for a process that writes to the run's {out} path and one that records it (the
-    slow test below runs them as written)."""
+    swapped for a process that writes to the run's {out} path and one that records it, the
+    numba and dataset baselines for bare interpreters (the slow test below runs them as
+    written)."""
     from flagella_gym.bench import cli_startup
     seen = tmp_path / "seen.txt"
     monkeypatch.setitem(cli_startup.COMMANDS, "simulate", (
@@ -124,6 +125,8 @@ def test_bench_cli_json_reports_fresh_process_medians(capsys, monkeypatch, tmp_p
     monkeypatch.setitem(cli_startup.COMMANDS, "libraries", (
         "python", ["-c", "import sys, os; open(sys.argv[2], 'a').write(str(os.path.exists("
                    "sys.argv[1])))", "{out}", str(seen)]))
+    for name in ("numba", "dataset"):
+        monkeypatch.setitem(cli_startup.COMMANDS, name, ("python", ["-c", "pass"]))
     report = _json_report(capsys, ["bench", "cli", "--json", "--repeats", "3"])
     _check_cli_report(report)
     # one warm-up round and three timed ones, each after simulate wrote {out}
@@ -138,7 +141,7 @@ def test_bench_cli_json_times_the_commands_as_written(capsys):
 
 def _check_cli_report(report: dict) -> None:
     assert report["repeats"] == 3
-    for name in ("help", "simulate", "import", "libraries", "python"):
+    for name in ("help", "simulate", "import", "libraries", "numba", "dataset", "python"):
         rounds = report["rounds_s"][name]
         assert len(rounds) == 3 and min(rounds) > 0.0
         assert report[f"{name}_s"] == pytest.approx(np.median(rounds), rel=1e-12)
@@ -147,16 +150,26 @@ def _check_cli_report(report: dict) -> None:
 
 
 def test_bench_sweep_json_reports_worker_time_and_projection(capsys):
-    report = _json_report(capsys, ["bench", "sweep", "--json", "--sample", "2"])
+    report = _json_report(capsys, ["bench", "sweep", "--json", "--sample", "2",
+                                   "--repeats", "2"])
     assert report["completed_1_worker"] == report["completed_2_workers"] == 2
+    # medians of the rounds, which it reports, with their spread
+    rounds = report["rounds"]
+    assert len(rounds) == 2 and report["repeats"] == 2
+    for key in ("speedup_2_workers", "speedup_2_workers_runs_only"):
+        assert report[key] == pytest.approx(np.median([r[key] for r in rounds]), rel=1e-12)
+        assert report[f"{key}_spread"] == pytest.approx(np.ptp([r[key] for r in rounds]))
     assert report["worker_s_per_run"] > 0 and report["speedup_2_workers"] > 0
     # the paper sweep's projection: 5460 runs of that worker time on 2 workers
     assert report["projected_paper_sweep_s"] == report["projected_full_sweep_min"] * 60.0
     assert report["projected_paper_sweep_s"] >= 5460 * report["worker_s_per_run"] / 2 * 0.999
     # two runs on two workers: at most 2x, and exactly 2x only if they cost the same
-    share = report["longest_run_share"]
-    assert 0.5 <= share < 1.0
-    assert report["speedup_bound_2_workers"] == pytest.approx(1.0 / share)
+    for r in rounds:
+        assert 0.5 <= r["longest_run_share"] < 1.0
+        assert r["speedup_bound_2_workers"] == pytest.approx(1.0 / r["longest_run_share"])
+    # the report's bound is the tightest round's
+    assert report["speedup_bound_2_workers"] == min(r["speedup_bound_2_workers"]
+                                                    for r in rounds)
     # the runs' own span excludes the cluster's start-up, which is part of the wall time
     assert report["overhead_s_1_worker"] > 0 and report["overhead_s_2_workers"] > 0
     assert report["speedup_2_workers_runs_only"] > 0

@@ -32,6 +32,32 @@ def test_netcdf_round_trip(tmp_path):
     assert back.attrs["status"] == "completed"
 
 
+def test_saved_file_reads_back_as_xarrays_own_writer_would_write_it(tmp_path):
+    """save() writes through netCDF4, not Dataset.to_netcdf: the file must read back identical
+    to the one xarray writes (values, dims, coordinates, attributes of every variable)."""
+    import xarray as xr
+    ds = simulate_rd(preset("notebook", curvature=0.1), 1.0, save_every=0.1)
+    ds["time"].attrs["units"] = "tau"
+    save(ds, tmp_path / "ours.nc")
+    ds.to_netcdf(tmp_path / "xarray.nc")
+    ours = load(tmp_path / "ours.nc")
+    assert ours.identical(load(tmp_path / "xarray.nc"))
+    assert ours.identical(ds)
+    with xr.open_dataset(tmp_path / "ours.nc") as raw:   # compressed, as save() promises
+        assert raw["gamma"].encoding["zlib"] and raw["gamma"].encoding["complevel"] == 1
+
+
+def test_centreline_is_scipys_cumulative_trapezoid_to_the_last_bit():
+    """head_frame_centreline avoids importing scipy.integrate; the sums must be the same."""
+    from scipy.integrate import cumulative_trapezoid
+    rng = np.random.default_rng(3)
+    s = np.concatenate([[0.0], np.sort(rng.uniform(0, 1, 40)), [1.0]])
+    gamma = rng.normal(size=(5, s.size))
+    x, y = head_frame_centreline(gamma, s)
+    assert np.array_equal(x, cumulative_trapezoid(np.cos(gamma), s, axis=-1, initial=0.0))
+    assert np.array_equal(y, cumulative_trapezoid(np.sin(gamma), s, axis=-1, initial=0.0))
+
+
 def test_centreline_has_unit_speed():
     s = np.linspace(0, 1, 401)
     gamma = 0.8 * np.sin(3 * s)[None, :]

@@ -124,13 +124,18 @@ SECTIONS: dict[str, Section] = {
              "wide_over_default", "{:.2f}", "≥ 1/3"))),
     "sweep": Section(
         "Sweeps on Dask", "A random sample of the paper grid (RD, 100 τ, 101 points, modes "
-        "stored) into fresh stores with a 1-worker and a 2-worker embedded cluster.",
+        "stored) into fresh stores with a 1-worker and a 2-worker embedded cluster, the two in "
+        "turn for several rounds; medians over the rounds, spreads max − min.",
         (Row("runs in the sample", "sample", "{}"),
          Row("worker seconds per run", "worker_s_per_run", "{:.2f}"),
          Row("2-worker speed-up (wall, cluster start-up included)", "speedup_2_workers",
-             _times, "≥ 1.7×"),
+             _times, "≥ 1.8×"),
+         Row("2-worker speed-up, spread over the rounds", "speedup_2_workers_spread",
+             "{:.2f}"),
          Row("2-worker speed-up, first run's start to last run's end",
              "speedup_2_workers_runs_only", _times),
+         Row("each run's worker time with both cores busy over one core's",
+             "run_time_ratio_2_workers", "{:.2f}"),
          Row("most the sample's run times allow", "speedup_bound_2_workers", _times),
          Row("2-worker efficiency", "efficiency_2_workers", "{:.2f}"),
          Row("projected full paper sweep (5460 runs, 2 workers), minutes",
@@ -165,8 +170,10 @@ SECTIONS: dict[str, Section] = {
          Row("`flagella-gym simulate rd --t-end 0.1 --out x.nc`, s", "simulate_s", "{:.2f}",
              "≤ 1.0"),
          Row("`python -c 'import flagella_gym'`, s", "import_s", "{:.2f}"),
-         Row("floor of a netCDF-writing run: import numba and xarray, write a Dataset, s",
-             "libraries_s", "{:.2f}"),
+         Row("floor of any compiled kernel: first call of a cached one-line numba "
+             "function, s", "numba_s", "{:.2f}"),
+         Row("floor of any result: import xarray, build a Dataset, s", "dataset_s", "{:.2f}"),
+         Row("both, and write the Dataset to netCDF, s", "libraries_s", "{:.2f}"),
          Row("`python -c pass` (the interpreter alone), s", "python_s", "{:.2f}"),
          Row("`--help`, spread, s", "help_spread_s", "{:.2f}"),
          Row("`simulate`, spread, s", "simulate_spread_s", "{:.2f}"),

@@ -11,7 +11,9 @@ Reports runs/s, the 2-worker speedup and two projections of all 5460 runs on 2 w
 * ``projected_from_sample_rate_min``: 5460 / the sample's 2-worker runs/s.  Pessimistic for
   small samples: their makespan is set by the longest run (runs differ 50-fold in cost).
 
-``speedup_2_workers`` is the ratio of wall times, cluster start-up included (a few seconds,
+The two cases take turns, ``repeats`` rounds (:mod:`.repeats`): every figure is the median
+over the rounds, the speed-ups with their spread.  ``speedup_2_workers`` is the ratio of wall
+times, cluster start-up included (a few seconds,
 which a full sweep amortises); ``speedup_2_workers_runs_only`` the ratio of the spans from the
 first run's start to the last run's end (the records' ``started`` and ``wall_time_s``), and
 ``overhead_s_*`` the rest of each wall time (cluster start-up, teardown, reading the store).
@@ -40,11 +42,12 @@ from ..sweeps.grid import paper_grid
 from ..sweeps.dask_driver import run_runs
 from ..sweeps.spec import Run
 from ..sweeps.store import SweepStore
+from .repeats import interleaved, median_and_spread
 
 __all__ = ["run_sweep_bench", "early_stop_effect", "speedup_bound", "SWEEP_BENCH_SAMPLE"]
 
 TARGET_MINUTES = 30.0
-TARGET_SPEEDUP = 1.7
+TARGET_SPEEDUP = 1.8
 
 #: Runs per measurement.  The grid's costs differ 50-fold: in a small sample one run can be
 #: half of the worker time, which caps 2 workers below 2× however they are scheduled
@@ -118,47 +121,66 @@ def speedup_bound(run_times: list[float], workers: int = 2) -> float:
     return total / max(max(run_times), total / workers)
 
 
-def run_sweep_bench(sample: int = SWEEP_BENCH_SAMPLE, seed: int = 0,
+def run_sweep_bench(sample: int = SWEEP_BENCH_SAMPLE, seed: int = 0, repeats: int = 3,
                     log: Callable[[str], None] = print) -> dict:
-    """Time the same ``sample`` grid runs on 1 and on 2 workers."""
+    """Time the same ``sample`` grid runs on 1 and on 2 workers, ``repeats`` rounds of the two
+    in turn (:func:`~.repeats.interleaved`); each ratio is the median over the rounds, with
+    its spread (max − min) as ``*_spread`` and every round's figures in ``rounds``."""
     if not isinstance(sample, int) or sample < 1:
         raise ValueError(f"sample must be an integer in [1, inf), got {sample!r}")
+    if not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats must be an integer in [1, inf), got {repeats!r}")
     simulate_rd(preset("bull-sperm"), 0.1)   # compile into the shared on-disk cache
     grid = paper_grid()
     rng = np.random.default_rng(seed)
     points = [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]
-    log(f"paper grid: {len(grid)} runs; timing the same {sample} on 1 and on 2 workers")
-    t1, r1, runs1, span1 = _timed(points, 1)
-    busy1 = sum(runs1)
-    bound = speedup_bound(runs1)
-    log(f"  1 worker : {t1:.1f} s ({r1['completed']}/{sample} completed, "
-        f"{busy1 / sample:.2f} s of worker time per run; the longest run is "
-        f"{max(runs1) / busy1:.0%} of it, so 2 workers can give at most {bound:.2f}x)")
-    t2, r2, runs2, span2 = _timed(points, 2)
-    busy2 = sum(runs2)
-    efficiency = busy2 / (2 * t2)
-    log(f"  2 workers: {t2:.1f} s ({r2['completed']}/{sample} completed, "
-        f"efficiency {efficiency:.2f})")
-    log(f"  from the first run's start to the last one's end: {span1:.1f} s and {span2:.1f} s "
-        f"(speedup {span1 / span2:.2f}x; cluster start-up and teardown {t1 - span1:.1f} and "
-        f"{t2 - span2:.1f} s); each run took {busy2 / busy1:.2f}x its 1-worker time with "
-        f"both cores busy")
-    rate1, rate2 = sample / t1, sample / t2
-    per_run = busy1 / sample
+    log(f"paper grid: {len(grid)} runs; timing the same {sample} on 1 and on 2 workers, "
+        f"{repeats} rounds in turn")
+    measured: dict[int, list[tuple[float, dict, list[float], float]]] = {1: [], 2: []}
+
+    def case(workers: int) -> Callable[[], float]:
+        def run() -> float:
+            measured[workers].append(_timed(points, workers))
+            return measured[workers][-1][0]
+        return run
+    interleaved({"1 worker": case(1), "2 workers": case(2)}, repeats, log)
+    rounds = [_round_figures(one, two, sample) for one, two in zip(measured[1], measured[2])]
+    report: dict = {"sample": sample, "repeats": repeats, "rounds": rounds}
+    for key in rounds[0]:
+        report[key], spread = median_and_spread([r[key] for r in rounds])
+        if key in ("speedup_2_workers", "speedup_2_workers_runs_only"):
+            report[f"{key}_spread"] = spread
+    report["speedup_bound_2_workers"] = min(r["speedup_bound_2_workers"] for r in rounds)
+    per_run, efficiency = report["worker_s_per_run"], report["efficiency_2_workers"]
     projected = len(grid) * per_run / 2 / efficiency / 60.0
-    by_rate = len(grid) / rate2 / 60.0
+    by_rate = len(grid) / report["runs_per_s_2_workers"] / 60.0
+    log(f"  2-worker speedup {report['speedup_2_workers']:.2f}x (spread "
+        f"{report['speedup_2_workers_spread']:.2f}), runs only "
+        f"{report['speedup_2_workers_runs_only']:.2f}x; each run took "
+        f"{report['run_time_ratio_2_workers']:.2f}x its 1-worker time with both cores busy")
     log(f"  projected full sweep on 2 workers: {projected:.0f} min from the cost per run, "
         f"{by_rate:.0f} min from this sample's rate")
-    return {"sample": sample, "runs_per_s_1_worker": rate1, "runs_per_s_2_workers": rate2,
-            "speedup_2_workers": rate2 / rate1, "worker_s_per_run": per_run,
-            "speedup_bound_2_workers": bound, "longest_run_share": max(runs1) / busy1,
+    report.update({"projected_full_sweep_min": projected,
+                   "projected_from_sample_rate_min": by_rate,
+                   "projected_paper_sweep_s": projected * 60.0,
+                   "target_minutes": TARGET_MINUTES, "target_speedup": TARGET_SPEEDUP,
+                   "meets_time_target": projected <= TARGET_MINUTES,
+                   "meets_speedup_target": report["speedup_2_workers"] >= TARGET_SPEEDUP})
+    for workers, key in ((1, "completed_1_worker"), (2, "completed_2_workers")):
+        report[key] = min(driver["completed"] for _, driver, _, _ in measured[workers])
+    return report
+
+
+def _round_figures(one: tuple[float, dict, list[float], float],
+                   two: tuple[float, dict, list[float], float], sample: int) -> dict:
+    """One round's figures from the 1-worker and 2-worker measurements (:func:`_timed`)."""
+    (t1, _, runs1, span1), (t2, _, runs2, span2) = one, two
+    busy1, busy2 = sum(runs1), sum(runs2)
+    return {"runs_per_s_1_worker": sample / t1, "runs_per_s_2_workers": sample / t2,
+            "speedup_2_workers": t1 / t2, "worker_s_per_run": busy1 / sample,
+            "speedup_bound_2_workers": speedup_bound(runs1),
+            "longest_run_share": max(runs1) / busy1,
             "speedup_2_workers_runs_only": span1 / span2,
             "overhead_s_1_worker": t1 - span1, "overhead_s_2_workers": t2 - span2,
             "run_time_ratio_2_workers": busy2 / busy1,
-            "efficiency_2_workers": efficiency, "projected_full_sweep_min": projected,
-            "projected_from_sample_rate_min": by_rate,
-            "projected_paper_sweep_s": projected * 60.0,
-            "target_minutes": TARGET_MINUTES, "target_speedup": TARGET_SPEEDUP,
-            "meets_time_target": projected <= TARGET_MINUTES,
-            "meets_speedup_target": rate2 / rate1 >= TARGET_SPEEDUP,
-            "completed_1_worker": r1["completed"], "completed_2_workers": r2["completed"]}
+            "efficiency_2_workers": busy2 / (2 * t2)}

@@ -11,11 +11,16 @@ __all__ = ["head_frame_centreline", "uniform_centreline"]
 def head_frame_centreline(gamma: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """r^H(s) = ∫₀ˢ (cos γ, sin γ) ds' for γ of shape (..., m) on nodes s (m,) (L); returns
     (x, y), each (..., m), by the trapezoid rule."""
-    # imported here: scipy.integrate costs every command that imports the layout 0.5 s
-    from scipy.integrate import cumulative_trapezoid
-    x = cumulative_trapezoid(np.cos(gamma), s, axis=-1, initial=0.0)
-    y = cumulative_trapezoid(np.sin(gamma), s, axis=-1, initial=0.0)
-    return x, y
+    return _cumulative_trapezoid(np.cos(gamma), s), _cumulative_trapezoid(np.sin(gamma), s)
+
+
+def _cumulative_trapezoid(f: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """∫₀ˢ f ds' on the nodes s (m,) for f (..., m), starting at 0: scipy's
+    ``cumulative_trapezoid(f, s, axis=-1, initial=0)`` to the last bit (the same operations in
+    the same order), without importing scipy.integrate, which costs a command 0.4 s."""
+    out = np.zeros(np.shape(f))
+    np.cumsum(np.diff(s) * (f[..., 1:] + f[..., :-1]) / 2.0, axis=-1, out=out[..., 1:])
+    return out
 
 
 def uniform_centreline(gamma: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

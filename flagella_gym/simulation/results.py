@@ -56,10 +56,24 @@ def make_dataset(time: np.ndarray, s: np.ndarray, fields: Mapping[str, np.ndarra
 
 
 def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
-    """Write ``ds`` to netCDF (compressed); the parent folder is created if needed."""
+    """Write ``ds`` to netCDF-4 (data variables compressed, zlib level 1); the parent folder is
+    created if needed.  :func:`load` (any netCDF reader) reads it back unchanged.
+
+    Written through netCDF4 directly, not ``Dataset.to_netcdf``: with dask installed (it is,
+    for the sweeps) xarray's writer imports dask.distributed to choose a lock, which costs a
+    short ``simulate --out`` a quarter of a second (``bench cli``).
+    """
+    import netCDF4
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    encoding = {name: {"zlib": True, "complevel": 1} for name in ds.data_vars}
-    ds.to_netcdf(path, encoding=encoding)
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        for dim, size in ds.sizes.items():
+            nc.createDimension(dim, size)
+        for name, variable in ds.variables.items():
+            out = nc.createVariable(name, variable.dtype, variable.dims,
+                                    zlib=name in ds.data_vars, complevel=1)
+            out.setncatts({k: _attr_value(v) for k, v in variable.attrs.items()})
+            out[...] = variable.values
+        nc.setncatts({k: _attr_value(v) for k, v in ds.attrs.items()})
 
 
 def load(path: str | os.PathLike) -> xr.Dataset:
