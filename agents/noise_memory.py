@@ -16,29 +16,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 import numpy as np
 
 from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
+from flagella_gym.agents.ranking import paired_difference, wilson_interval
 from flagella_gym.agents.training import policy_config
-
-
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
-def paired_difference(a: np.ndarray, b: np.ndarray, resamples: int = 10_000,
-                      seed: int = 0) -> tuple[float, float, float]:
-    """Mean of b − a over paired episodes and its 95 % bootstrap interval."""
-    d = np.asarray(b, float) - np.asarray(a, float)
-    rng = np.random.default_rng(seed)
-    means = d[rng.integers(0, len(d), (resamples, len(d)))].mean(axis=1)
-    return float(d.mean()), float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
 
 
 def main() -> None:
@@ -66,7 +49,7 @@ def main() -> None:
         for name, outcomes in results.items():
             summary = summarize_outcomes(outcomes)
             ok = sum(o.success for o in outcomes)
-            summary["success_ci95"] = wilson(ok, len(outcomes))
+            summary["success_ci95"] = wilson_interval(ok, len(outcomes))
             rung[name] = summary
         success = {name: np.array([o.success for o in out]) for name, out in results.items()}
         rung["recurrent_minus_feed_forward"] = paired_difference(success["feed-forward"],

@@ -1,5 +1,5 @@
 """Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
-evaluate | bench | phase-tables | wellposedness | parameters``.
+evaluate | fidelity-report | bench | phase-tables | wellposedness | parameters``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -363,6 +363,32 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return _bench_done(f"evaluate-{args.model}", table, args)
 
 
+def _rung_counts(text: str | None) -> dict[str, int]:
+    """"chemoeh=10,phase=200" -> {"chemoeh": 10, "phase": 200}."""
+    counts = {}
+    for item in filter(None, (text or "").split(",")):
+        rung, _, number = item.partition("=")
+        if not number.isdigit() or int(number) < 1:
+            raise ValueError(f"rung-episodes must be RUNG=N[,RUNG=N] with N ≥ 1, got {text!r}")
+        counts[rung.strip()] = int(number)
+    return counts
+
+
+def _cmd_fidelity_report(args: argparse.Namespace) -> int:
+    from .agents.fidelity_report import run_fidelity_report
+    controllers = args.controllers.split(",") if args.controllers else None
+    report = run_fidelity_report(
+        [r.strip() for r in args.rungs.split(",") if r.strip()], args.episodes, args.seed,
+        rung_episodes=_rung_counts(args.rung_episodes), controllers=controllers,
+        workers=args.workers, scheduler=args.scheduler, out=args.out,
+        progress=not args.json, log=(lambda *_: None) if args.json else print)
+    if not args.json:
+        from .agents.fidelity_report import format_markdown
+        print(format_markdown(report))
+    _emit(report)
+    return 0
+
+
 def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> None:
     p.add_argument("data", nargs="+", metavar="DATA",
                    help="waveforms (.npz/.csv/.mat), first-mode files, or folders of them; "
@@ -670,6 +696,30 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.set_defaults(func=_cmd_evaluate)
 
 
+def _fidelity_report_args(fr: argparse.ArgumentParser) -> None:
+    fr.add_argument("--rungs", default="phase,decoupled",
+                    help="comma-separated rungs to compare, from phase, decoupled, chemoeh "
+                    "(default phase,decoupled)")
+    fr.add_argument("--episodes", type=int, default=30,
+                    help="held-out seeds per controller and rung (default 30)")
+    fr.add_argument("--rung-episodes", metavar="RUNG=N[,...]",
+                    help="other seed counts for some rungs, e.g. chemoeh=10; each pair is "
+                    "judged on the seeds both ran")
+    fr.add_argument("--seed", type=int, default=10_000, help="first seed (default 10000, "
+                    "held out: training uses seeds below it)")
+    fr.add_argument("--controllers", help="comma-separated subset of the panel (default: "
+                    "all; names in flagella_gym/agents/fidelity_report.py)")
+    fr.add_argument("--out", help="folder for episodes.jsonl (a rerun resumes from it), "
+                    "fidelity.json, fidelity.md and fidelity.png")
+    where = fr.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                       help="episodes spread over N processes (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="spread the episodes over a running Dask scheduler's workers")
+    _add_json(fr)
+    fr.set_defaults(func=_cmd_fidelity_report)
+
+
 def _demo_args(demo: argparse.ArgumentParser) -> None:
     demo.add_argument("--out", default="demo-output", help="folder for the outputs")
     demo.add_argument("--model", choices=("decoupled", "chemoeh"), default="decoupled")
@@ -692,6 +742,8 @@ COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None]], ...]
      "(paper Fig. 7)", _compare_args),
     ("train", "train an SB3 agent (PPO by default) on Chemotaxis-v0", _train_args),
     ("evaluate", "shipped policy vs scripted vs random, same seeds", _evaluate_args),
+    ("fidelity-report", "a panel of controllers on paired seeds on each rung: success, "
+     "return and how the rungs rank them (SRCC, MMRV)", _fidelity_report_args),
     ("demo", "the main job: a recorded, drawn chemotaxis episode", _demo_args),
     ("phase-tables", "build the phase model's limit-cycle tables (Dask, resumable per grid "
      "point)", _phase_tables_args),

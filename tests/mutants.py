@@ -224,6 +224,29 @@ def evaluation_forgets_recurrent_state():
     evaluation.run_episode = run_episode
 
 
+def mmrv_counts_swaps():
+    from flagella_gym.agents import ranking
+    def mmrv(reference, tested):   # the share of swapped pairs, blind to how far apart they are
+        r, t = np.asarray(reference, float), np.asarray(tested, float)
+        swapped = (t[:, None] < t[None, :]) != (r[:, None] < r[None, :])
+        return float(swapped.any(axis=1).mean())
+    ranking.mmrv = mmrv
+
+
+def srcc_on_values():
+    from flagella_gym.agents import ranking
+    ranking.srcc = lambda reference, tested: float(np.corrcoef(reference, tested)[0, 1])
+
+
+def wilson_as_normal():
+    from flagella_gym.agents import ranking
+    def interval(successes, n, z=1.96):
+        p = successes / n
+        half = z * np.sqrt(p * (1 - p) / n)
+        return max(0.0, p - half), min(1.0, p + half)
+    ranking.wilson_interval = interval
+
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -249,6 +272,9 @@ MUTANTS = {
     "csv_time_axis_off": "tests/test_sweeps.py::test_csv_and_mat_waveforms_fit_like_the_npz",
     "evaluation_forgets_recurrent_state": "tests/test_agents.py::test_the_recurrent_policy_beats_the_feed_forward_one_under_sensing_noise",
     "lost_episode_unflagged": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
+    "mmrv_counts_swaps": "tests/test_policy_fidelity.py::test_mmrv_is_simplers_mean_maximum_rank_violation",
+    "srcc_on_values": "tests/test_policy_fidelity.py::test_srcc_is_spearmans_rank_correlation",
+    "wilson_as_normal": "tests/test_policy_fidelity.py::test_wilson_interval_matches_its_closed_form_and_stays_in_the_unit_interval",
     "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
 }
 

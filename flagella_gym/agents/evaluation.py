@@ -121,7 +121,9 @@ def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeO
 
 def compare_policies(policies: dict[str, tuple[str, Any]], env_id: str, env_kwargs: dict,
                      episodes: int, seed: int = 0, workers: int = 1,
-                     progress: bool = False, scheduler: str | None = None
+                     progress: bool = False, scheduler: str | None = None,
+                     done: dict[str, Sequence[EpisodeOutcome]] | None = None,
+                     on_outcome: Callable[[str, EpisodeOutcome], None] | None = None
                      ) -> dict[str, list[EpisodeOutcome]]:
     """Every policy on seeds ``seed … seed + episodes − 1``.
 
@@ -129,28 +131,38 @@ def compare_policies(policies: dict[str, tuple[str, Any]], env_id: str, env_kwar
     ``scheduler`` over a running one (policy files must be on a filesystem its workers see).
     An episode is a pure function of its policy and seed, so the outcomes do not depend on
     where they ran, and an episode whose worker is lost is simply run again elsewhere (Dask
-    reschedules it).
+    reschedules it).  ``done`` holds outcomes already known (by policy name), which are kept
+    and not run again; ``on_outcome(name, outcome)`` is called as each new episode ends (in
+    completion order): together they let a long comparison be stored as it goes and resumed.
     """
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer in [1, inf), got {episodes!r}")
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be an integer in [1, inf), got {workers!r}")
+    results: dict[str, list[EpisodeOutcome]] = {
+        name: [o for o in (done or {}).get(name, ()) if seed <= o.seed < seed + episodes]
+        for name in policies}
+    known = {(name, o.seed) for name, out in results.items() for o in out}
     tasks = [(name, spec, env_id, env_kwargs, seed + i)
-             for name, spec in policies.items() for i in range(episodes)]
-    results: dict[str, list[EpisodeOutcome]] = {name: [] for name in policies}
+             for name, spec in policies.items() for i in range(episodes)
+             if (name, seed + i) not in known]
     with contextlib.ExitStack() as stack:
-        if workers == 1 and scheduler is None:
-            done: Iterable = map(_one_episode, tasks)
+        if not tasks:
+            finished: Iterable = ()
+        elif workers == 1 and scheduler is None:
+            finished = map(_one_episode, tasks)
         else:
             from distributed import as_completed
 
             from ..sweeps.dask_driver import client_for
             client = stack.enter_context(client_for(scheduler, workers))
             futures = client.map(_one_episode, tasks, pure=False)
-            done = (future.result() for future in as_completed(futures))
-        if progress:
+            finished = (future.result() for future in as_completed(futures))
+        if progress and tasks:
             from tqdm.auto import tqdm
-            done = tqdm(done, total=len(tasks), unit="episode")
-        for name, outcome in done:
+            finished = tqdm(finished, total=len(tasks), unit="episode")
+        for name, outcome in finished:
             results[name].append(outcome)
+            if on_outcome is not None:
+                on_outcome(name, outcome)
     return {name: sorted(out, key=lambda o: o.seed) for name, out in results.items()}
