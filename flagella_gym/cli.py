@@ -385,8 +385,7 @@ def _cmd_fidelity_report(args: argparse.Namespace) -> int:
     if not args.json:
         from .agents.fidelity_report import format_markdown
         print(format_markdown(report))
-    _emit(report)
-    return 0
+    return _bench_done("fidelity-report", report, args)
 
 
 def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> None:
@@ -708,7 +707,7 @@ def _fidelity_report_args(fr: argparse.ArgumentParser) -> None:
     fr.add_argument("--seed", type=int, default=10_000, help="first seed (default 10000, "
                     "held out: training uses seeds below it)")
     fr.add_argument("--controllers", help="comma-separated subset of the panel (default: "
-                    "all; names in flagella_gym/agents/fidelity_report.py)")
+                    "all; the names are flagella_gym.agents.fidelity_report.panel()'s)")
     fr.add_argument("--out", help="folder for episodes.jsonl (a rerun resumes from it), "
                     "fidelity.json, fidelity.md and fidelity.png")
     where = fr.add_mutually_exclusive_group()
@@ -716,6 +715,7 @@ def _fidelity_report_args(fr: argparse.ArgumentParser) -> None:
                        help="episodes spread over N processes (default: the cores)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="spread the episodes over a running Dask scheduler's workers")
+    _add_save(fr)
     _add_json(fr)
     fr.set_defaults(func=_cmd_fidelity_report)
 

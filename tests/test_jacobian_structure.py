@@ -95,22 +95,31 @@ def _central_differences(model: int, y: np.ndarray, yp: np.ndarray, p: np.ndarra
                          ) -> tuple[np.ndarray, np.ndarray]:
     """dF/dy and dF/dy' (n, n) by central differences, column by column (a step in y'_j
     also scaled by |F_j|: F_j is linear in y'_j, and a motor row with a detachment rate of
-    1e16/τ would cancel a step scaled by y'_j alone away)."""
+    1e16/τ would cancel a step scaled by y'_j alone away).
+
+    Steps of 1e-5 and 5e-6 of the unknown's size, combined by Richardson extrapolation
+    (truncation error O(step⁴)): a step near √ε, as a one-sided quotient would take, leaves
+    a central difference's rounding error ε|F|/step at ~1e-6 of a row whose largest entry is
+    1e4 (the maxima state's γ rows, at an unknown that is 0)."""
     n = y.size
     jy, jyp = np.zeros((n, n)), np.zeros((n, n))
     up, down, r0 = np.empty(n), np.empty(n), np.empty(n)
     model_residual(model, 0.0, y, yp, r0, p)
+
+    def quotient(x: np.ndarray, j: int, step: float) -> np.ndarray:
+        saved = x[j]
+        x[j] = saved + step
+        model_residual(model, 0.0, y, yp, up, p)
+        x[j] = saved - step
+        model_residual(model, 0.0, y, yp, down, p)
+        x[j] = saved
+        return (up - down) / (2.0 * step)
+
     for j in range(n):
         for x, out in ((y, jy), (yp, jyp)):
             size = abs(x[j]) if x is y else max(abs(x[j]), abs(r0[j]))
-            step = 1e-7 * max(size, 1e-3)
-            saved = x[j]
-            x[j] = saved + step
-            model_residual(model, 0.0, y, yp, up, p)
-            x[j] = saved - step
-            model_residual(model, 0.0, y, yp, down, p)
-            x[j] = saved
-            out[:, j] = (up - down) / (2.0 * step)
+            step = 1e-5 * max(size, 1e-3)
+            out[:, j] = (4.0 * quotient(x, j, step / 2.0) - quotient(x, j, step)) / 3.0
     return jy, jyp
 
 

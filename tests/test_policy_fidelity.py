@@ -100,6 +100,8 @@ def test_fidelity_report_command_contract_and_resume(tmp_path):
     gaps = [abs(outcome("phase", n, 10000)["success"] - outcome("decoupled", n, 10000)["success"])
             for n in ("shipped", "random")]
     assert pair["max_success_gap"] == max(gaps) and 0.0 <= pair["mmrv"] <= 1.0
+    assert pair["paired"]["random"]["phase"]["success_rate"] == outcome("phase", "random",
+                                                                         10000)["success"]
     assert pair["srcc"] is None or -1.0 <= pair["srcc"] <= 1.0
     # paired seeds: the stored random-action episode on seed 10001 is the one a user plays
     # with the env and controller made by hand
@@ -111,10 +113,18 @@ def test_fidelity_report_command_contract_and_resume(tmp_path):
     row = outcome("phase", "random", 10001)
     assert row["episode_return"] == by_hand.episode_return and row["steps"] == by_hand.steps
     lines = (out / "episodes.jsonl").read_text()
-    again = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    results = tmp_path / "results"
+    again = subprocess.run(cmd + ["--save", str(results)], capture_output=True, text=True,
+                           timeout=900)
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout.strip().splitlines()[-1]) == report
     assert (out / "episodes.jsonl").read_text() == lines      # nothing played again
+    # --save: the report as `bench report` reads it, and its section of the page
+    saved = json.loads((results / "fidelity-report.json").read_text())
+    assert saved["report"] == report and "fidelity-report" in saved["measured_on"]["command"]
+    from flagella_gym.bench.report import load_results, render_page
+    page = render_page(load_results(str(results)))
+    assert "## Policy fidelity" in page and "| phase:decoupled | 1 |" in page
     assert (out / "fidelity.png").stat().st_size > 0
     assert "phase:decoupled" in (out / "fidelity.md").read_text()
 

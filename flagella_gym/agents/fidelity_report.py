@@ -49,6 +49,9 @@ TARGETS = {"srcc": 0.9, "mmrv": 0.05, "max_success_gap": 0.10}
 
 RUNG_ORDER = ("phase", "decoupled", "chemoeh")
 
+#: a controller's figures kept per pair of rungs, on the pair's shared seeds
+_PAIRED_KEYS = ("success_rate", "mean_return", "success_ci", "return_ci")
+
 
 def panel(seed: int = 10_000) -> dict[str, tuple[str, Any]]:
     """The controllers, by name, as :func:`~.evaluation.build_policy` specs."""
@@ -139,8 +142,9 @@ def run_fidelity_report(rungs: Sequence[str], episodes: int, seed: int = 10_000,
     Returns the JSON-ready report: ``controllers`` (name → rung → ``success_rate``,
     ``mean_return``, ``success_ci``, ``return_ci`` and the rest of
     :func:`~.evaluation.summarize_outcomes`), ``pairs`` (``"A:B"`` → ``srcc``, ``mmrv``,
-    ``max_success_gap``, ``max_gap_controller``, ``seeds``), ``episodes`` per rung, ``seed``,
-    ``targets``.
+    ``max_success_gap``, ``max_gap_controller``, ``seeds``, and ``paired``: each
+    controller's figures on those seeds per rung), ``episodes`` per rung, ``seed``,
+    ``targets``; strict JSON (an SRCC of constant scores is None).
     """
     from .training import SHIPPED_CONFIG
     rungs = list(rungs)
@@ -177,13 +181,17 @@ def run_fidelity_report(rungs: Sequence[str], episodes: int, seed: int = 10_000,
               for r in (tested, reference)}
         pair = compare_rungs(on[reference], on[tested])
         pair["seeds"] = shared
+        # each controller on the paired seeds alone (what the pair's numbers are made of)
+        pair["paired"] = {n: {r: {k: on[r][n][k] for k in _PAIRED_KEYS}
+                              for r in (tested, reference)} for n in names}
         report["pairs"][f"{tested}:{reference}"] = pair
         log(f"{tested} against {reference} on {shared} paired seeds: SRCC {pair['srcc']:.2f}, "
             f"MMRV {pair['mmrv']:.3f}, largest success gap {pair['max_success_gap']:.2f} "
             f"({pair['max_gap_controller']})")
+    report = _finite(report)
     if out:
         with open(os.path.join(out, "fidelity.json"), "w") as f:
-            json.dump(_finite(report), f, indent=1)
+            json.dump(report, f, indent=1)
         with open(os.path.join(out, "fidelity.md"), "w") as f:
             f.write(format_markdown(report))
         from ..figures.policy_fidelity import plot_fidelity
@@ -222,6 +230,7 @@ def format_markdown(report: dict) -> str:
               f"MMRV (≤ {t['mmrv']}) | largest success gap (≤ {t['max_success_gap']:.2f}) |",
               "|---|---|---|---|---|"]
     for key, p in report["pairs"].items():
-        lines.append(f"| {key} | {p['seeds']} | {p['srcc']:.2f} | {p['mmrv']:.3f} | "
+        srcc = "–" if p["srcc"] is None else f"{p['srcc']:.2f}"   # constant scores
+        lines.append(f"| {key} | {p['seeds']} | {srcc} | {p['mmrv']:.3f} | "
                      f"{p['max_success_gap']:.2f} ({p['max_gap_controller']}) |")
     return "\n".join(lines) + "\n"

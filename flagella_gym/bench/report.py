@@ -1,8 +1,8 @@
 """The benchmarks page (docs/benchmarks.md), written from the benches' own saved JSON.
 
-Every ``flagella-gym bench KIND … --save`` (and ``flagella-gym evaluate … --save``) writes its
-JSON report into a results folder (default ``docs/benchmarks/``) as ``KIND.json``, with what
-it was measured on: the commit (and whether the working tree had uncommitted changes), the
+Every ``flagella-gym bench KIND … --save`` (and ``evaluate … --save``, ``fidelity-report …
+--save``) writes its JSON report into a results folder (default ``docs/benchmarks/``) as
+``KIND.json``, with what it was measured on: the commit (and whether the working tree had uncommitted changes), the
 date, the machine's cores and processor, and the command.  ``flagella-gym bench report --out
 docs/benchmarks.md`` turns the folder into the page: one section per saved result, the rows
 of :data:`SECTIONS` (what is measured, the figure, the target), and a header naming the
@@ -209,6 +209,8 @@ SECTIONS: dict[str, Section] = {
 
 #: saved evaluations (``evaluate --save``) are ``evaluate-<rung>.json``
 EVALUATION_PREFIX = "evaluate-"
+#: the saved policy-fidelity report (``fidelity-report --save``)
+FIDELITY_REPORT = "fidelity-report"
 
 
 def measured_on(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -326,6 +328,20 @@ def _evaluation(name: str, data: dict) -> list[str]:
     return lines + [""]
 
 
+def _fidelity_report(name: str, data: dict) -> list[str]:
+    from ..agents.fidelity_report import format_markdown
+    meta, report = data["measured_on"], data["report"]
+    episodes = ", ".join(f"{r} {n}" for r, n in report["episodes"].items())
+    return ["## Policy fidelity: controller rankings across rungs", "",
+            f"`{meta['command']}` (commit `{meta['commit']}`, {meta['date']}): a panel of "
+            f"controllers on the same held-out seeds from {report['seed']} ({episodes} per "
+            "controller) of the shipped policy's task, each pair judged on the seeds both "
+            "rungs ran; 95 % intervals (Wilson for success, bootstrap for the mean return). "
+            "SRCC: Spearman's rank correlation of the mean returns; MMRV: SIMPLER's mean "
+            "maximum rank violation of the success rates ([docs/policy-fidelity.md]"
+            "(policy-fidelity.md)).", "", format_markdown(report)]
+
+
 def _section(name: str, data: dict) -> list[str]:
     meta, report = data["measured_on"], data["report"]
     section = SECTIONS.get(name)
@@ -345,14 +361,17 @@ def _section(name: str, data: dict) -> list[str]:
 
 def render_page(results: dict[str, dict]) -> str:
     """docs/benchmarks.md from :func:`load_results`' output: the header, then the sections in
-    :data:`SECTIONS`' order, then evaluations, then anything else saved."""
+    :data:`SECTIONS`' order, then evaluations, the policy-fidelity report, then anything else
+    saved."""
     order = [n for n in SECTIONS if n in results]
     order += sorted(n for n in results if n.startswith(EVALUATION_PREFIX))
+    order += [n for n in (FIDELITY_REPORT,) if n in results]
     order += sorted(n for n in results if n not in order)
     lines = _header(results)
     for name in order:
-        lines += (_evaluation if name.startswith(EVALUATION_PREFIX) else _section)(
-            name, results[name])
+        render = (_evaluation if name.startswith(EVALUATION_PREFIX) else
+                  _fidelity_report if name == FIDELITY_REPORT else _section)
+        lines += render(name, results[name])
     return "\n".join(lines).rstrip() + "\n"
 
 

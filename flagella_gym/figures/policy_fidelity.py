@@ -1,6 +1,7 @@
 """Figure of a policy-fidelity report (:mod:`flagella_gym.agents.fidelity_report`): per pair
-of rungs, each controller's success on the tested rung against the reference rung (95 %
-intervals, the ±0.10 band of the target), and its mean return likewise."""
+of rungs, each controller's success on the tested rung against the reference rung on the
+pair's shared seeds (95 % intervals, the ±0.10 band of the target), and its mean return
+likewise."""
 
 from __future__ import annotations
 
@@ -31,8 +32,10 @@ def plot_fidelity(report: dict, path: str) -> None:
         for col, (value, ci, label) in enumerate((("success_rate", "success_ci", "success"),
                                                   ("mean_return", "return_ci", "mean return"))):
             ax = axes[row, col]
+            # the controllers on the pair's shared seeds, as its SRCC and MMRV saw them
+            figures = p.get("paired", report["controllers"])
             for k, name in enumerate(names):
-                x, y = (report["controllers"][name][r] for r in (reference, tested))
+                x, y = (figures[name][r] for r in (reference, tested))
                 ax.errorbar(x[value], y[value], color=f"C{k % 10}",
                             marker="os^"[k // 10 % 3], label=name,
                             xerr=np.abs(np.subtract(x[ci], x[value]))[:, None],
@@ -44,8 +47,9 @@ def plot_fidelity(report: dict, path: str) -> None:
                 ax.fill_between(line, line - gap, line + gap, color="0.85", zorder=0,
                                 label=f"±{gap:.2f}")
                 ax.set(xlim=(-0.03, 1.03), ylim=(-0.03, 1.03))
+            srcc = "–" if p["srcc"] is None else f"{p['srcc']:.2f}"
             ax.set(xlabel=f"{label} on {reference}", ylabel=f"{label} on {tested}",
-                   title=(f"{key}: SRCC {p['srcc']:.2f}, MMRV {p['mmrv']:.3f}, "
+                   title=(f"{key}: SRCC {srcc}, MMRV {p['mmrv']:.3f}, "
                           f"largest gap {p['max_success_gap']:.2f}") if col == 0 else
                    f"{key}, {p['seeds']} paired seeds")
         if row == 0:
