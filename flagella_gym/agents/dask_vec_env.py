@@ -26,6 +26,7 @@ auto-reset and ``terminal_observation`` conventions): a test holds them to each 
 from __future__ import annotations
 
 import os
+import threading
 import time
 from typing import Any, Callable, Sequence
 
@@ -37,6 +38,9 @@ __all__ = ["DaskVecEnv", "EnvHost", "WORKER_LOST"]
 
 #: the info key that marks an episode cut short by a lost or hung worker
 WORKER_LOST = "worker_lost"
+
+#: how long a hung worker's nanny may try to close it before killing it, s
+RESTART_TIMEOUT_S = 20.0
 
 # The hosts of one worker process take turns: a worker with n threads computes n envs at a
 # time, as Dask promises for its tasks (the serve threads would otherwise share the cores).
@@ -275,16 +279,28 @@ class DaskVecEnv(VecEnv):
         self._futures[i] = future
         self._connections[i] = _Connection(endpoint, self._authkey)
 
+    def _restart_worker(self, worker: str) -> None:
+        """Have ``worker``'s nanny restart it, waiting at most :data:`RESTART_TIMEOUT_S` (+ a
+        margin) whatever happens.  The nanny first asks the worker to close, for as long as the
+        timeout it is given, and a worker whose env thread sleeps may not close: with
+        start_timeout_s (300 s) as that timeout, one restart outlived a 240 s test.  If the
+        restart does not return in time, the env is made on another worker regardless."""
+        def restart() -> None:
+            try:
+                self.client.restart_workers([worker], timeout=RESTART_TIMEOUT_S)
+            except Exception:   # noqa: BLE001  (already gone, or a worker without a nanny)
+                pass
+        thread = threading.Thread(target=restart, name="DaskVecEnv-restart", daemon=True)
+        thread.start()
+        thread.join(RESTART_TIMEOUT_S + 10.0)
+
     def _replace_host(self, i: int, hung: bool) -> tuple[Any, dict]:
         """Make env ``i`` again on another worker (restarting its old one if it hung) and
         reset it; returns the new env's first observation and reset info."""
         old = self._host_workers[i]
         self._connections[i].close()
-        if hung:
-            try:   # a hung env holds a core: the worker's nanny kills and restarts it
-                self.client.restart_workers([old], timeout=self.start_timeout_s)
-            except Exception:   # noqa: BLE001  (already gone, or a worker without a nanny)
-                pass
+        if hung:   # a hung env holds a core: the worker's nanny kills and restarts it
+            self._restart_worker(old)
         self._futures[i].release()
         self._generation[i] += 1
         load = {w: self._host_workers.count(w) for w in self._live_workers(avoid=old)}
