@@ -24,15 +24,8 @@ def _json_default(value):
 
 def _emit(summary: dict) -> None:
     """Print ``summary`` as one JSON line (NaN becomes null)."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [clean(x) for x in v]
-        return v
-    print(json.dumps(clean(summary), default=_json_default), flush=True)
+    from .strict_json import strict
+    print(json.dumps(strict(summary), default=_json_default), flush=True)
 
 
 def _add_declared(p: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = (),
@@ -523,6 +516,16 @@ def _add_save(p: argparse.ArgumentParser) -> None:
                         "`bench report` (default folder docs/benchmarks)")
 
 
+def _add_episode_workers(p: argparse.ArgumentParser) -> None:
+    """Where a command's episodes run (``compare_policies``): ``--workers`` or ``--scheduler``."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                       help="episodes spread over N processes (an embedded Dask cluster when "
+                       "N > 1; default: the cores); outcomes do not depend on N")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="spread the episodes over a running Dask scheduler's workers")
+
+
 def _add_repeats(p: argparse.ArgumentParser, default: int, what: str) -> None:
     p.add_argument("--repeats", type=int, default=default, help=what)
 
@@ -683,12 +686,7 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.add_argument("--model", choices=("phase", "decoupled", "chemoeh"), default="decoupled",
                     help="the rung to evaluate on (any: a policy runs unchanged on each)")
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
-    where = ev.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
-                       help="episodes spread over N processes (an embedded Dask cluster when "
-                       "N > 1; default: the cores); outcomes do not depend on N")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="spread the episodes over a running Dask scheduler's workers")
+    _add_episode_workers(ev)
     ev.add_argument("--plot", help="write a PNG of the comparison")
     _add_json(ev, "table")
     _add_save(ev)
@@ -710,11 +708,7 @@ def _fidelity_report_args(fr: argparse.ArgumentParser) -> None:
                     "all; the names are flagella_gym.agents.fidelity_report.panel()'s)")
     fr.add_argument("--out", help="folder for episodes.jsonl (a rerun resumes from it), "
                     "fidelity.json, fidelity.md and fidelity.png")
-    where = fr.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
-                       help="episodes spread over N processes (default: the cores)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="spread the episodes over a running Dask scheduler's workers")
+    _add_episode_workers(fr)
     _add_save(fr)
     _add_json(fr)
     fr.set_defaults(func=_cmd_fidelity_report)

@@ -26,6 +26,7 @@ import os
 from typing import Any, Callable, Sequence
 
 from .evaluation import EpisodeOutcome, compare_policies, summarize_outcomes
+from ..strict_json import strict
 from .ranking import compare_rungs, mean_interval, wilson_interval
 
 __all__ = ["panel", "run_fidelity_report", "format_markdown", "REFERENCE_RUNG", "TARGETS",
@@ -188,7 +189,7 @@ def run_fidelity_report(rungs: Sequence[str], episodes: int, seed: int = 10_000,
         log(f"{tested} against {reference} on {shared} paired seeds: SRCC {pair['srcc']:.2f}, "
             f"MMRV {pair['mmrv']:.3f}, largest success gap {pair['max_success_gap']:.2f} "
             f"({pair['max_gap_controller']})")
-    report = _finite(report)
+    report = strict(report)          # an SRCC of constant scores is NaN: None
     if out:
         with open(os.path.join(out, "fidelity.json"), "w") as f:
             json.dump(report, f, indent=1)
@@ -197,17 +198,6 @@ def run_fidelity_report(rungs: Sequence[str], episodes: int, seed: int = 10_000,
         from ..figures.policy_fidelity import plot_fidelity
         plot_fidelity(report, os.path.join(out, "fidelity.png"))
     return report
-
-
-def _finite(value: Any) -> Any:
-    """``value`` with NaN (an SRCC of a constant score) as None: strict JSON."""
-    if isinstance(value, float) and value != value:
-        return None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    return value
 
 
 def format_markdown(report: dict) -> str:

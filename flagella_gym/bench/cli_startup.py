@@ -83,8 +83,8 @@ def _process(kind: str, argv: list[str], paths: dict[str, str]) -> Callable[[], 
 def run_cli_bench(repeats: int = 5, log=print) -> dict:
     """Median wall time of each command over ``repeats`` interleaved fresh processes (≥ 3);
     returns the JSON-ready report: ``help_s``, ``simulate_s``, ``import_s``, ``libraries_s``,
-    ``numba_s``, ``dataset_s``, ``python_s``, each with ``*_spread_s`` (max − min), each round's times (``rounds_s``), the
-    repeats and the console script timed (``program``)."""
+    ``numba_s``, ``dataset_s``, ``python_s``, each with ``*_spread_s`` (max − min), each
+    round's times (``rounds_s``), the repeats and the console script timed (``program``)."""
     if repeats < 3:
         raise ValueError(f"repeats must be an integer in [3, inf), got {repeats}")
     with tempfile.TemporaryDirectory() as tmp:

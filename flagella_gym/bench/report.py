@@ -2,8 +2,8 @@
 
 Every ``flagella-gym bench KIND … --save`` (and ``evaluate … --save``, ``fidelity-report …
 --save``) writes its JSON report into a results folder (default ``docs/benchmarks/``) as
-``KIND.json``, with what it was measured on: the commit (and whether the working tree had uncommitted changes), the
-date, the machine's cores and processor, and the command.  ``flagella-gym bench report --out
+``KIND.json``, with what it was measured on: the commit (and whether the working tree had
+uncommitted changes), the date, the machine's cores and processor, and the command.  ``flagella-gym bench report --out
 docs/benchmarks.md`` turns the folder into the page: one section per saved result, the rows
 of :data:`SECTIONS` (what is measured, the figure, the target), and a header naming the
 commits, cores and dates.  The README and the docs link to the page instead of copying its
