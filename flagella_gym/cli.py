@@ -403,13 +403,24 @@ def _add_fit_args(p: argparse.ArgumentParser, sweep_required: bool = False) -> N
 
 # -- the phase rung: table building and its benchmarks ------------------------------------
 def _cmd_phase_tables(args: argparse.Namespace) -> int:
-    from .phase import DEFAULT_TABLE, TableSpec, build_tables
-    visc = None if args.viscosity_model == "none" else args.viscosity_model
-    spec = TableSpec(model=args.model, points=args.points, activity_span=args.activity_span,
-                     viscosity_span=args.viscosity_span, max_curvature=args.max_curvature,
-                     n_activity=args.n_activity, n_asymmetry=args.n_asymmetry,
-                     n_viscosity=args.n_viscosity, phases=args.phases, viscosity_model=visc)
-    out = str(DEFAULT_TABLE) if args.ship else args.out
+    from .phase import TableSpec, build_tables
+    from .phase.cache import SHIPPED_TABLES
+    from .phase.table_spec import SHIPPED_SPECS
+    if args.ship:
+        # a shipped table is built from its spec exactly (the grid flags are ignored)
+        spec, out = SHIPPED_SPECS[args.ship](), str(SHIPPED_TABLES[args.ship])
+    else:
+        visc = None if args.viscosity_model == "none" else args.viscosity_model
+        spec = TableSpec(model=args.model, points=args.points,
+                         activity_span=args.activity_span, viscosity_span=args.viscosity_span,
+                         max_curvature=args.max_curvature, n_activity=args.n_activity,
+                         n_asymmetry=args.n_asymmetry, n_viscosity=args.n_viscosity,
+                         phases=args.phases, viscosity_model=visc,
+                         relaxation=tuple(args.relaxation),
+                         phase_relaxation=tuple(args.phase_relaxation),
+                         falling_relaxation=(None if args.falling_relaxation is None
+                                             else tuple(args.falling_relaxation)))
+        out = args.out
     _emit(build_tables(spec, args.store, out, scheduler=args.scheduler, workers=args.workers,
                        progress=not args.no_progress,
                        log=(lambda *_: None) if args.json else print))
@@ -421,7 +432,9 @@ def _cmd_bench_fidelity(args: argparse.Namespace) -> int:
     return _bench_done("fidelity", run_fidelity_bench(
         sequences=args.sequences, hold=args.hold, duration=args.duration,
         chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
-        self_delay=args.self_delay, log=(lambda *_: None) if args.json else print), args)
+        self_delay=args.self_delay, viscosity_sequences=args.viscosity_sequences,
+        viscosity_hold=args.viscosity_hold,
+        log=(lambda *_: None) if args.json else print), args)
 
 
 def _cmd_bench_phase(args: argparse.Namespace) -> int:
@@ -467,7 +480,11 @@ def _phase_tables_args(pt: argparse.ArgumentParser) -> None:
     d = default_spec()   # the defaults build the shipped table
     pt.add_argument("--store", required=True, help="sweep store folder (resumes if present)")
     pt.add_argument("--out", help="table file (.npz; default: the cache folder)")
-    pt.add_argument("--ship", action="store_true", help="write the package's shipped table")
+    from .phase.table_spec import SHIPPED_SPECS
+    pt.add_argument("--ship", nargs="?", const="bull-sperm", choices=tuple(SHIPPED_SPECS),
+                    help="build a shipped table from its own spec into the package "
+                    "(default bull-sperm; bull-sperm-viscosity: chemoEH's cycles over Sp "
+                    "1/8-8); the grid flags are ignored")
     pt.add_argument("--model", choices=("decoupled", "chemoeh"), default=d.model)
     pt.add_argument("--viscosity-model", choices=("chemoeh", "decoupled", "none"),
                     default=d.viscosity_model or "none",
@@ -477,6 +494,14 @@ def _phase_tables_args(pt: argparse.ArgumentParser) -> None:
         pt.add_argument("--" + name.replace("_", "-"), type=int, default=getattr(d, name))
     for name in ("activity_span", "viscosity_span", "max_curvature"):
         pt.add_argument("--" + name.replace("_", "-"), type=float, default=getattr(d, name))
+    for name in ("relaxation", "phase_relaxation"):
+        pt.add_argument("--" + name.replace("_", "-"), type=float, nargs=3,
+                        default=list(getattr(d, name)), metavar=("ACTIVITY", "ASYMMETRY",
+                                                                  "VISCOSITY"),
+                        help="the phase model's transient constants per axis (τ)")
+    pt.add_argument("--falling-relaxation", type=float, nargs=3, default=None,
+                    metavar=("ACTIVITY", "ASYMMETRY", "VISCOSITY"),
+                    help="their values while a control falls (default: the same both ways)")
     pt.add_argument("--workers", type=int, default=1, help="worker processes")
     pt.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     pt.add_argument("--no-progress", action="store_true")
@@ -496,6 +521,11 @@ def _add_phase_bench_args(bench_kinds) -> None:
     bf.add_argument("--chemoeh", type=int, default=3, help="sequences also run on chemoEH")
     bf.add_argument("--seed", type=int, default=1000, help="first held-out sequence seed")
     bf.add_argument("--table", help="table file (default: the shipped table)")
+    bf.add_argument("--viscosity-sequences", type=int, default=10,
+                    help="random viscosity sequences against chemoEH on the shipped chemoEH "
+                    "viscosity table (beyond the decoupling region; 0 skips that section)")
+    bf.add_argument("--viscosity-hold", type=float, default=4.0,
+                    help="τ each viscosity action is held there")
     bf.add_argument("--self-delay", type=float, default=0.01,
                     help="also run the decoupled model this fraction of a period late against "
                          "itself (its own predictability; 0: skip)")

@@ -16,6 +16,7 @@ from flagella_gym.agents import (
     CurvatureGains,
     RandomController,
 )
+from flagella_gym.agents.controllers import SpeedLookupController
 from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
 from flagella_gym.agents.training import TrainConfig, load_policy, train
 
@@ -62,6 +63,23 @@ def test_controllers_validate_their_inputs():
     b, _ = RandomController(NAMES, seed=1).predict(_obs(0.0))
     np.testing.assert_array_equal(a, b)
     assert np.all(np.abs(a) <= 1.0)
+
+
+def test_speed_lookup_inverts_a_falling_speed_curve():
+    # the curve falls with the action (past the decoupling region); a bump is flattened so
+    # the inverse is one-valued; targets beyond the curve get its ends
+    ctrl = SpeedLookupController(("viscosity",), [0.5, 0.75, 0.875, 1.0],
+                                 [0.026, 0.027, 0.02, 0.004], target_high=0.025)
+    obs = np.zeros(10, np.float32)
+    for target, action in [(0.012, 0.9375), (0.02, 0.875), (0.03, 0.5), (0.001, 1.0),
+                           (0.023, 0.875 - 0.125 * 3 / 6)]:
+        obs[-1] = target / 0.025
+        got, _ = ctrl.predict(obs)
+        np.testing.assert_allclose(got, [action], atol=1e-6)
+    with pytest.raises(ValueError, match="action_names"):
+        SpeedLookupController(("activity",), [0, 1], [0.02, 0.01], 0.025)
+    with pytest.raises(ValueError, match="actions must be increasing"):
+        SpeedLookupController(("viscosity",), [1, 0], [0.02, 0.01], 0.025)
 
 
 def test_short_training_saves_a_model_that_loads_acts_and_resumes(tmp_path):
@@ -156,6 +174,38 @@ def test_vector_env_training_is_reproducible_and_writes_the_rungs(tmp_path):
     assert written["vector_env"] is True
 
 
+def test_fine_tuning_starts_from_the_pretrained_weights_with_the_recipes_arguments(tmp_path):
+    """fine_tune_from: the ladder's second step.  With learning rate 0 the fine-tuned
+    weights are the pretrained ones bit for bit (so the run started from them), the recipe's
+    own PPO arguments apply, the run counts its own steps, and config.json lists the
+    pretraining rung first; a missing or mismatched source is refused by name."""
+    import dataclasses
+
+    from flagella_gym.agents.training import SHIPPED_CONFIG
+    small = {**SHIPPED_CONFIG.hyperparams, "n_steps": 32, "batch_size": 64}
+    pre = dataclasses.replace(SHIPPED_CONFIG, total_timesteps=256, n_envs=8,
+                              checkpoint_every=256, hyperparams=small)
+    source = train(pre, str(tmp_path / "pre"), progress=False)
+    tune = dataclasses.replace(pre, env_kwargs={"model": "decoupled"}, n_envs=2,
+                               total_timesteps=32, vector_env=True, fine_tune_from=source,
+                               hyperparams={**small, "n_steps": 16, "batch_size": 32,
+                                            "learning_rate": 0.0})
+    tuned = load_policy(train(tune, str(tmp_path / "tune"), progress=False))
+    weights = [np.concatenate([p.detach().numpy().ravel() for p in m.policy.parameters()])
+               for m in (load_policy(source), tuned)]
+    assert np.array_equal(weights[0], weights[1])
+    assert tuned.n_steps == 16 and tuned.num_timesteps == 32
+    written = json.loads((tmp_path / "tune" / "config.json").read_text())
+    assert written["rungs"] == ["phase", "decoupled"]
+    with pytest.raises(ValueError, match="fine_tune_from: no trained model.zip"):
+        train(dataclasses.replace(tune, fine_tune_from=str(tmp_path / "none.zip")),
+              str(tmp_path / "x"), progress=False)
+    with pytest.raises(ValueError, match="fine_tune_from: .* was trained with ppo on "
+                                         "flagella_gym/Chemotaxis-v0"):
+        train(dataclasses.replace(tune, env_id="flagella_gym/Swim-v0"),
+              str(tmp_path / "y"), progress=False)
+
+
 def test_shipped_policy_was_trained_from_scratch_and_reaches_the_source_on_phase():
     from flagella_gym.agents.training import SHIPPED_POLICY, policy_config
     shipped = json.loads(open(SHIPPED_POLICY.replace("model.zip", "config.json")).read())
@@ -246,3 +296,51 @@ def test_the_recurrent_policy_beats_the_feed_forward_one_under_sensing_noise():
                                CHEMOTAXIS, config.env_kwargs, episodes=20, seed=10_000)
     success = {name: sum(o.success for o in out) for name, out in results.items()}
     assert success["lstm"] >= 18 and success["lstm"] - success["ppo"] >= 4, success
+
+
+def test_the_speed_policy_beats_the_best_constant_viscosity_on_the_phase_rung():
+    """Swim-v0's sperm-number speed task (agents/swim-speed-viscosity-ppo.yml, the shipped
+    policy its run): on 20 held-out phase-rung seeds the policy misses its target speeds by
+    at least 15 % less than the best constant viscosity action, found here on 10 training
+    seeds over 21 actions (the constant cannot meet more than one target; docs/training.md,
+    agents/viscosity_speed.py: 47 % less on 200 seeds, the paired difference's interval well
+    clear of 0)."""
+    from flagella_gym.agents.recipes import load_recipe
+    from flagella_gym.agents.training import policy_config
+    path = str(POLICIES / "swim-speed-viscosity-ppo" / "model.zip")
+    config = policy_config(path)
+    assert config == load_recipe(str(ROOT / "agents" / "swim-speed-viscosity-ppo.yml"))
+    assert config.env_kwargs["model"] == "phase" and config.env_kwargs["actions"] == [
+        "viscosity"]
+    scan = compare_policies({f"{a:.2f}": ("constant", {"viscosity": float(a)})
+                             for a in np.linspace(0.0, 1.0, 21)},
+                            config.env_id, config.env_kwargs, episodes=10, seed=0)
+    means = {float(k): np.mean([o.episode_return for o in out]) for k, out in scan.items()}
+    best = max(means, key=means.get)
+    played = compare_policies({"policy": ("trained", path),
+                               "constant": ("constant", {"viscosity": best})},
+                              config.env_id, config.env_kwargs, episodes=20, seed=10_000)
+    ret = {k: np.mean([o.episode_return for o in out]) for k, out in played.items()}
+    assert ret["policy"] > 0.85 * ret["constant"], (ret, best)     # returns are −miss
+
+
+@pytest.mark.slow
+def test_the_short_interval_policy_succeeds_on_the_phase_rung_only():
+    """The ladder's task variant (agents/chemotaxis-short-interval-ppo.yml: one decision per
+    0.5 τ), its shipped policy trained on the phase rung: ≥ 19 of 20 held-out phase-rung
+    episodes reach the source, ≤ 1 of 5 decoupled ones (docs/training.md: 1.00 of 200 and
+    0.03 of 30; a policy that switches every 0.5 τ lives in the transient the phase rung
+    gets wrong)."""
+    from flagella_gym.agents.recipes import load_recipe
+    from flagella_gym.agents.training import policy_config
+    path = str(POLICIES / "chemotaxis-short-interval-ppo" / "model.zip")
+    config = policy_config(path)
+    assert config == load_recipe(str(ROOT / "agents" / "chemotaxis-short-interval-ppo.yml"))
+    assert config.env_kwargs["control_interval"] == 0.5
+    phase = compare_policies({"p": ("trained", path)}, CHEMOTAXIS, config.env_kwargs,
+                             episodes=20, seed=10_000)["p"]
+    decoupled = compare_policies({"p": ("trained", path)}, CHEMOTAXIS,
+                                 dict(config.env_kwargs, model="decoupled"), episodes=5,
+                                 seed=10_000, workers=2)["p"]
+    assert sum(o.success for o in phase) >= 19
+    assert sum(o.success for o in decoupled) <= 1

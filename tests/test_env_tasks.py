@@ -132,6 +132,42 @@ def test_swim_rewards_progress_along_the_initial_heading(task):
         head = info["head_position"]
 
 
+def test_a_target_speed_range_draws_one_target_per_episode_and_observes_it():
+    low, high = 0.005, 0.025
+    env = _make(SWIM, task="speed", target_speed=(low, high), control_interval=0.5)
+    targets = []
+    for seed in (0, 1, 2, 0):
+        obs, info = env.reset(seed=seed)
+        target = info["target_speed"]
+        assert low <= target <= high and obs[-1] == pytest.approx(target / high, rel=1e-6)
+        direction = np.array([math.cos(info["heading"]), math.sin(info["heading"])])
+        head = info["head_position"]
+        for _ in range(2):
+            obs, reward, _, _, info = env.step(np.array([0.2]))
+            progress = float((info["head_position"] - head) @ direction)
+            assert reward == pytest.approx(-abs(progress / 0.5 - target), rel=1e-9)
+            assert info["target_speed"] == target and obs[-1] == pytest.approx(target / high)
+            head = info["head_position"]
+        targets.append(target)
+    assert targets[0] == targets[3] and len(set(targets)) == 3   # seeded, and drawn
+    # the fixed target adds nothing to the observation
+    assert _make(SWIM, task="speed").observation_space.shape[0] == \
+        env.observation_space.shape[0] - 1
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(task="speed", target_speed=(0.02, 0.01)),
+     r"target_speed\[1\] must be a finite number in \(0\.02"),
+    (dict(task="speed", target_speed=(-0.01, 0.01)),
+     r"target_speed\[0\] must be a finite number in \[0"),
+    (dict(task="speed", target_speed=(0.01, 0.02, 0.03)), "target_speed must be a speed"),
+    (dict(task="distance", target_speed=(0.01, 0.02)), "a range needs task='speed'"),
+])
+def test_bad_target_speeds_are_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        _make(SWIM, **kw)
+
+
 def test_energy_cost_charges_activity_per_interval():
     env = _make(SWIM, energy_cost=0.1, control_interval=0.5)
     env.reset(seed=7)

@@ -116,6 +116,33 @@ def test_relaxation_reaches_the_new_cycle(small_tables):
     assert math.isclose(ps.pose[0, 2] - th, ref.pose[0, 2], rel_tol=1e-6)
 
 
+def test_a_falling_control_relaxes_with_the_falling_time(small_tables):
+    # ũ relaxes exactly exponentially: up with τ (relaxation), down with the falling time;
+    # falling_relaxation equal to relaxation is the symmetric model bit for bit
+    tables, hold = small_tables, 0.7
+    tau, fall = np.array([0.3, 0.5, 1.0]), np.array([1.2, 2.0, 4.0])
+    lo, hi = np.array([[-1.0, -1.0, 0.0]]), np.array([[1.0, 1.0, 0.0]])
+    for start, target, times in ((lo, hi, tau), (hi, lo, fall)):
+        ps = PhaseSwimmers(tables, 1, relaxation=tau, phase_relaxation=tau,
+                           falling_relaxation=fall)
+        ps.reset(np.ones(1, bool), np.zeros(1), np.zeros((1, 3)), physical(tables, start))
+        ps.step(physical(tables, target), hold)
+        want = target + (start - target) * np.exp(-hold / times)
+        np.testing.assert_allclose(ps.effective[:, :2], want[:, :2], rtol=1e-12)
+        np.testing.assert_allclose(ps.effective_phase[:, :2], want[:, :2], rtol=1e-12)
+    runs = []
+    for falling in (None, tau):
+        ps = PhaseSwimmers(tables, 2, relaxation=tau, phase_relaxation=tau,
+                           falling_relaxation=falling)
+        ps.reset(np.ones(2, bool), np.array([0.1, 0.6]), np.zeros((2, 3)),
+                 physical(tables, np.vstack([lo, hi])))
+        for u in (hi, lo, np.zeros((1, 3))):
+            ps.step(physical(tables, np.repeat(u, 2, axis=0)), 1.3)
+        runs.append(ps.get_state())
+    for name in runs[0]:
+        assert np.array_equal(runs[0][name], runs[1][name]), name
+
+
 def test_same_inputs_same_outputs_bit_for_bit_and_vectorisation_invariant(small_tables):
     tables = small_tables
     rng = np.random.default_rng(3)

@@ -46,6 +46,9 @@ def _pair(env_id: str, n: int, mode: AutoresetMode, **kw):
     ("flagella_gym/Chemotaxis-v0", CHEMOTAXIS),
     ("flagella_gym/Swim-v0", dict(model="phase", max_time=4.0, task="speed", energy_cost=0.1,
                                   actions=("activity", "asymmetry"), control_interval=0.3)),
+    ("flagella_gym/Swim-v0", dict(model="phase", max_time=4.0, task="speed",
+                                  target_speed=(0.005, 0.025), actions=("viscosity",),
+                                  viscosity_span=8.0, control_interval=0.5)),
 ])
 def test_vector_env_equals_sync_vector_env_across_autoresets(env_id, kw, mode):
     n = 5

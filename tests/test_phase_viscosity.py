@@ -4,12 +4,15 @@ chemoEH's change with Sp off it, and tables or envs that do not match it are ref
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from flagella_gym.phase import (
     DEFAULT_TABLE,
+    SHIPPED_TABLES,
     StaleTableError,
     TableSpec,
     cache_path,
@@ -20,6 +23,7 @@ from flagella_gym.phase import (
     tables_for,
 )
 from flagella_gym.phase.fidelity_cases import constant_case
+from flagella_gym.phase.table_spec import viscosity_spec
 
 #: the tests sharing this module's fixtures run on one xdist worker (./run test)
 pytestmark = pytest.mark.xdist_group("phase-tables")
@@ -100,3 +104,96 @@ def test_the_viscosity_model_is_part_of_the_key_only_when_set():
 def test_bad_viscosity_model_is_refused(change):
     with pytest.raises(ValueError, match="viscosity_model"):
         TableSpec(**change)
+
+
+# -- beyond the decoupling region: the chemoEH viscosity table (viscosity_spec) ----------
+VISCOSITY_TABLE = SHIPPED_TABLES["bull-sperm-viscosity"]
+needs_viscosity_table = pytest.mark.skipif(not VISCOSITY_TABLE.exists(),
+                                           reason="no shipped viscosity table in this checkout")
+
+
+def test_one_point_axes_serve_only_envs_that_do_not_act_on_them():
+    # covers() reads only the table's spec: a table with one-point activity and asymmetry axes
+    # (the viscosity table) serves an env acting on the viscosity alone, whatever that env's
+    # unused spans, and never one that acts on the activity or the asymmetry
+    table = SimpleNamespace(spec=viscosity_spec())
+    assert covers(table, viscosity_spec(activity_span=3.0, max_curvature=1.5))
+    assert covers(table, viscosity_spec(viscosity_span=4.0))
+    assert not covers(table, viscosity_spec(viscosity_span=9.0))
+    assert not covers(table, viscosity_spec(n_activity=9))
+    assert not covers(table, viscosity_spec(n_asymmetry=3, max_curvature=0.5))
+    # a full table serves a one-point spec of its model within its ranges
+    full = SimpleNamespace(spec=viscosity_spec(n_activity=9, n_asymmetry=9))
+    assert covers(full, viscosity_spec()) and covers(full, viscosity_spec(n_asymmetry=9))
+
+
+def test_the_rung_picks_chemoehs_own_cycles_beyond_the_decoupling_region():
+    from flagella_gym.rungs.phase import table_spec_for
+    from flagella_gym.simulation.options import SolverOptions
+    params, options = default_spec().params, SolverOptions(points=51)
+    inside = table_spec_for(params, options, (1.5, 2.0, 0.5), ("viscosity",))
+    assert inside.model == "decoupled" and inside.viscosity_model == "chemoeh"
+    beyond = table_spec_for(params, options, (1.5, 8.0, 0.5), ("viscosity",))
+    assert beyond == viscosity_spec()            # one shipped table for every such env
+    both = table_spec_for(params, options, (1.5, 8.0, 0.5), ("activity", "viscosity"))
+    assert (both.model, both.n_activity, both.n_asymmetry) == ("chemoeh", 9, 1)
+    # an env not acting on the viscosity keeps the default table's spec
+    assert table_spec_for(params, options, (1.5, 2.0, 0.5), ("activity",)) == default_spec(
+        activity_span=1.5, viscosity_span=2.0, max_curvature=0.5)
+
+
+@needs_viscosity_table
+def test_the_phase_rung_takes_sp_to_8_when_the_viscosity_is_the_only_action():
+    """The contract: the fast rung accepts viscosity_span 8 (its README row says so for envs
+    whose only action is the viscosity), action +1 applies Sp = 8 and the episode runs; an env
+    acting on the activity too needs its own table and is told what to build."""
+    env = gym.make("flagella_gym/Swim-v0", model="phase", actions=("viscosity",),
+                   viscosity_span=8.0, control_interval=0.5, max_time=4.0)
+    env.reset(seed=3)
+    for sign in (1.0, -1.0, 1.0, 1.0, -1.0, 1.0, 1.0, 1.0):
+        _, _, _, truncated, info = env.step(np.array([sign], np.float32))
+        assert not info["solver_failed"]
+        assert info["sp"] == pytest.approx(8.0 if sign > 0 else 1 / 8)
+    assert truncated and info["time"] == pytest.approx(4.0)
+    assert env.unwrapped._sim.tables.spec == viscosity_spec()
+    with pytest.raises(ValueError, match="phase-tables .*--model chemoeh.*--n-activity 9"):
+        gym.make("flagella_gym/Swim-v0", model="phase", actions=("activity", "viscosity"),
+                 viscosity_span=8.0)
+
+
+@needs_viscosity_table
+@pytest.mark.parametrize("sp", [3.0, 5.0, 8.0])
+def test_the_viscosity_table_swims_as_chemoeh_at_constant_sp(sp, tmp_path, monkeypatch):
+    # constant-control fidelity against chemoEH past the decoupling region (Sp 3: Ĥ ≈ 5 %;
+    # 5: the beat slows by a fifth; 8: the speed is a tenth of Sp 1's): speed within 2 %,
+    # turning within 0.002 rad/τ, γ R² ≥ 0.98 -- chemoEH's limit cycle computed here from
+    # scratch, not the table's cached one
+    monkeypatch.setenv("FLAGELLA_GYM_CACHE", str(tmp_path))
+    tables = default_tables(viscosity_spec())
+    case = constant_case(tables, np.array([0.0, 0.0, np.log(sp) / np.log(8.0)]),
+                         model="chemoeh")
+    assert case["speed_rel_err"] <= 0.02, case
+    assert case["turn_rate_err"] <= 0.002 and case["gamma_r2"] >= 0.98, case
+
+
+@needs_viscosity_table
+def test_the_viscosity_table_has_the_papers_collapse_past_the_decoupling_region():
+    # the paper's Fig. 5b on the bull-sperm set: v^h flat inside the region (Sp ≤ 2: within
+    # 1 % of Sp 1), below 0.3 of its Sp = 1 value at Sp 8, and the beat slower there
+    # (docs/model.md §5.3: period 3.97 → 5.23 τ at μa 2800); here through the phase model
+    from flagella_gym.phase import PhaseSwimmers
+    from flagella_gym.phase.fidelity_cases import physical
+    tables = default_tables(viscosity_spec())
+    sp = np.array([0.5, 1.0, 2.0, 8.0])
+    ps = PhaseSwimmers(tables, len(sp))
+    u = np.zeros((len(sp), 3))
+    u[:, 2] = np.log(sp) / np.log(8.0)
+    controls = physical(tables, u)
+    ps.reset(np.ones(len(sp), bool), np.zeros(len(sp)), np.zeros((len(sp), 3)), controls)
+    start = ps.pose[:, :2].copy()
+    ps.step(controls, 40.0)
+    speed = np.hypot(*(ps.pose[:, :2] - start).T) / 40.0
+    assert np.all(np.abs(speed[:3] / speed[1] - 1) < 0.01), speed
+    assert speed[3] < 0.3 * speed[1], speed
+    period = tables.period[0, 0, :]
+    assert period[-1] > 1.2 * period[32], period

@@ -19,7 +19,7 @@ import numpy as np
 from ..parameters import check_range
 
 __all__ = ["ConstantController", "RandomController", "CurvatureChemotaxisController",
-           "CurvatureGains"]
+           "CurvatureGains", "SpeedLookupController"]
 
 
 class _Controller:
@@ -71,6 +71,34 @@ class RandomController(_Controller):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self._rng.uniform(-1.0, 1.0, len(self.action_names))
+
+
+class SpeedLookupController(_Controller):
+    """Swim-v0's speed task with a target range: hold, each episode, the viscosity action
+    whose limit cycle swims at the observed target -- the open-loop answer a speed curve gives.
+
+    ``actions`` (n,) and ``speeds`` (n,) (L/τ) tabulate the cycle speed against the viscosity
+    action on a branch where it falls with the action (past the decoupling region); the
+    target is read from the observation's last entry (target / ``target_high``).  Targets
+    outside the curve's speeds get its ends."""
+
+    def __init__(self, action_names: Sequence[str], actions: Sequence[float],
+                 speeds: Sequence[float], target_high: float):
+        super().__init__(action_names)
+        if self.action_names != ("viscosity",):
+            raise ValueError(f"action_names must be ('viscosity',), got {self.action_names}")
+        a, v = np.asarray(actions, float), np.asarray(speeds, float)
+        if a.ndim != 1 or a.shape != v.shape or a.size < 2 or np.any(np.diff(a) <= 0):
+            raise ValueError("actions must be increasing, with one speed each (n ≥ 2)")
+        check_range("target_high", target_high, low=0.0, low_open=True)
+        # increasing speeds for np.interp: the curve read from its fast end, kept monotone
+        self._speeds = np.minimum.accumulate(v)[::-1]
+        self._actions = a[::-1]
+        self._high = float(target_high)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        target = float(obs[-1]) * self._high
+        return np.array([np.interp(target, self._speeds, self._actions)])
 
 
 @dataclass(frozen=True)

@@ -87,9 +87,10 @@ def format_table(rows: dict[str, dict[str, float]]) -> str:
 
 def build_policy(spec: tuple[str, Any], env: gym.Env):
     """A policy from a picklable spec: ("shipped"|"trained", path), ("scripted", gains dict),
-    ("random", seed) or ("constant", values dict)."""
+    ("random", seed), ("constant", values dict) or ("lookup", SpeedLookupController's
+    keyword arguments)."""
     from .controllers import (ConstantController, CurvatureChemotaxisController,
-                              CurvatureGains, RandomController)
+                              CurvatureGains, RandomController, SpeedLookupController)
     kind, arg = spec
     names = env.unwrapped.action_names
     if kind in ("shipped", "trained"):
@@ -102,8 +103,10 @@ def build_policy(spec: tuple[str, Any], env: gym.Env):
         return RandomController(names, seed=arg)
     if kind == "constant":
         return ConstantController(names, arg)
-    raise ValueError(f"policy kind must be shipped, trained, scripted, random or constant, "
-                     f"got {kind!r}")
+    if kind == "lookup":
+        return SpeedLookupController(names, **arg)
+    raise ValueError(f"policy kind must be shipped, trained, scripted, random, constant or "
+                     f"lookup, got {kind!r}")
 
 
 def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeOutcome]:

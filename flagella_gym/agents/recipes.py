@@ -39,7 +39,8 @@ __all__ = ["load_recipe", "recipe_yaml", "OWN_KEYS", "RECIPE_BLOCK"]
 #: the block of a recipe that only flagella-gym reads
 RECIPE_BLOCK = "flagella-gym"
 #: the keys of that block (TrainConfig fields rl-zoo3 has no name for)
-OWN_KEYS = ("algorithm", "seed", "checkpoint_every", "warm_start_episodes", "vector_env")
+OWN_KEYS = ("algorithm", "seed", "checkpoint_every", "warm_start_episodes", "vector_env",
+            "fine_tune_from")
 #: keys of the env block that are not the algorithm's arguments
 _ENV_BLOCK_KEYS = ("n_timesteps", "n_envs", "policy", "env_kwargs")
 POLICY = "MlpPolicy"

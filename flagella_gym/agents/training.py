@@ -68,6 +68,10 @@ class TrainConfig:
     # Step the n_envs swimmers as one ``gym.make_vec`` env in this process (SB3VecEnv) instead
     # of SubprocVecEnv workers: for rungs whose vector env is arrays (the phase rung).
     vector_env: bool = False
+    # A trained model.zip (with its run's config.json) whose weights start this run: the
+    # ladder's fine-tuning, pretrained on a faster rung; this recipe's algorithm arguments
+    # then apply (its policy_kwargs must be the pretrained ones).  None: from scratch.
+    fine_tune_from: str | None = None
 
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -80,6 +84,23 @@ class TrainConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer in [1, inf), got {value!r}")
+        if self.fine_tune_from is not None and self.warm_start_episodes:
+            raise ValueError("fine_tune_from and warm_start_episodes: a run starts from one "
+                             "of them, not both")
+
+    def check_pretrained(self) -> "TrainConfig":
+        """The pretrained run's config (``fine_tune_from``): its model and config.json exist,
+        with the same algorithm and env id (ValueError naming ``fine_tune_from`` if not)."""
+        source = policy_config(self.fine_tune_from) if os.path.isfile(
+            self.fine_tune_from) else None
+        if source is None:
+            raise ValueError(f"fine_tune_from: no trained model.zip with its config.json at "
+                             f"{self.fine_tune_from!r}")
+        if (source.algorithm, source.env_id) != (self.algorithm, self.env_id):
+            raise ValueError(f"fine_tune_from: {self.fine_tune_from!r} was trained with "
+                             f"{source.algorithm} on {source.env_id}, this run is "
+                             f"{self.algorithm} on {self.env_id}")
+        return source
 
 
 def _single_thread() -> None:
@@ -144,6 +165,8 @@ def train(config: TrainConfig, folder: str, progress: bool = True,
     The run folder and its results do not depend on where the envs ran.
     """
     config.validate()
+    if config.fine_tune_from is not None:
+        config.check_pretrained()
     if workers is not None and scheduler is not None:
         raise ValueError("workers and scheduler: give one of them, not both")
     _single_thread()
@@ -179,6 +202,14 @@ def _learn(config: TrainConfig, folder: str, venv, final: str, progress: bool,
     if latest:
         model = cls.load(latest[0], env=venv, device="cpu")
         log(f"resuming from {latest[0]} ({latest[1]} steps)")
+    elif config.fine_tune_from:
+        # SB3 rebuilds the buffers and schedules from the recipe's arguments; the network
+        # (policy_kwargs) is the pretrained one's, and this run counts its own steps
+        arguments = {k: v for k, v in config.hyperparams.items() if k != "policy_kwargs"}
+        model = cls.load(config.fine_tune_from, env=venv, device="cpu", **arguments)
+        model.set_random_seed(config.seed)
+        model.num_timesteps = 0
+        log(f"fine-tuning {config.fine_tune_from}")
     else:
         model = cls(ALGORITHMS[config.algorithm][1], venv, seed=config.seed, device="cpu",
                     verbose=0, **config.hyperparams)
@@ -214,7 +245,11 @@ def _warm_start(model, config: TrainConfig, log: Callable[[str], None]) -> None:
 def _write_config(config: TrainConfig, folder: str) -> None:
     path = os.path.join(folder, "config.json")
     data = asdict(config)
-    data["rungs"] = [config.env_kwargs.get("model", "chemoeh")]   # the rung(s) trained on
+    # the rung(s) trained on, the first first: a fine-tuned run's pretraining rungs, then its own
+    data["rungs"] = [config.env_kwargs.get("model", "chemoeh")]
+    if config.fine_tune_from:
+        with open(os.path.join(os.path.dirname(config.fine_tune_from), "config.json")) as f:
+            data["rungs"] = json.load(f).get("rungs", []) + data["rungs"]
     if os.path.exists(path):
         with open(path) as f:
             previous = json.load(f)

@@ -24,7 +24,12 @@ Fidelity (worst case over the cases run, never the mean):
    change over ``window`` τ windows;
 6. the reference's own predictability: the decoupled model on the same sequences started
    ``self_delay`` of a period later, against itself (what worst case a reduced model can hope
-   for; 0 skips it).
+   for; 0 skips it);
+7. beyond the decoupling region (``beyond_decoupling``, when the shipped chemoEH viscosity
+   table exists and ``viscosity_sequences`` > 0): that table against chemoEH at constant Sp 3,
+   5 and 8 (speed, turning, γ R²), at every cell centre past Sp 2 (the knee where the speed
+   falls fivefold), and under random viscosity actions held ``viscosity_hold`` τ for
+   ``duration`` τ (end-position error over the path, heading error, mean speed).
 
 Speed: raw model steps per second (``dt`` τ each) at N = 1 and N = ``swimmers``, with the
 decoupled :class:`~flagella_gym.simulation.Simulation` measured in the same run as the baseline.
@@ -39,7 +44,7 @@ import numba
 import numpy as np
 
 from ..phase import fidelity_cases as F
-from ..phase.cache import default_tables
+from ..phase.cache import SHIPPED_TABLES, default_tables
 from ..phase.swimmer import PhaseSwimmers
 from ..phase.table import PhaseTables, load_tables
 from ..simulation.driver import Simulation
@@ -131,6 +136,7 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
                        chemoeh_sequences: int = 3, seed: int = 1000, table: str | None = None,
                        long_sequences: int = 5, long_hold: float = 10.0,
                        self_delay: float = 0.01, window: float = 20.0,
+                       viscosity_sequences: int = 10, viscosity_hold: float = 4.0,
                        log: Callable[[str], None] = print) -> dict:
     """The fidelity report (module docstring); top-level keys are the worst cases against the
     decoupled model: speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err."""
@@ -202,10 +208,73 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
     if tables.spec.viscosity_model and chemoeh_sequences:
         report["viscosity"] = _viscosity_report(tables, seeds[:chemoeh_sequences], hold,
                                                 duration, log)
+    if viscosity_sequences and SHIPPED_TABLES["bull-sperm-viscosity"].exists():
+        report["beyond_decoupling"] = _beyond_decoupling_report(
+            list(range(seed, seed + viscosity_sequences)), viscosity_hold, duration, log)
     log(f"worst: speed {report['speed_rel_err']:.4f}, turning {report['turn_rate_err']:.5f} "
         f"rad/τ, γ R² {report['gamma_r2']:.5f}, path {report['path_rel_err']:.3f}, heading "
         f"{report['heading_err']:.3f} rad")
     return report
+
+
+#: the Sp (× Sp_base) at which the chemoEH viscosity table is held to the constant-control
+#: targets: the 5 % decoupling line, a fifth slower, a tenth of the speed
+BEYOND_SP = (3.0, 5.0, 8.0)
+
+
+def _beyond_decoupling_report(seeds: list[int], hold: float, duration: float,
+                              log: Callable[[str], None]) -> dict:
+    """Section 7 of the module docstring, on the shipped chemoEH viscosity table."""
+    from ..phase.table_spec import viscosity_spec
+    tables = default_tables(viscosity_spec())
+    span = np.log(tables.spec.viscosity_span)
+    v = np.linspace(-1.0, 1.0, tables.spec.n_viscosity)
+    centres = (v[:-1] + v[1:]) / 2
+    centres = centres[centres > np.log(2.0) / span]            # past Sp 2
+    at = [F.constant_case(tables, np.array([0.0, 0.0, np.log(sp) / span]), model="chemoeh")
+          for sp in BEYOND_SP]
+    cells = [F.constant_case(tables, np.array([0.0, 0.0, c]), model="chemoeh")
+             for c in centres]
+    for sp, r in zip(BEYOND_SP, at):
+        log(f"  viscosity table, Sp {sp:g}: speed {r['speed']:.5f} vs {r['speed_phase']:.5f} "
+            f"L/τ ({r['speed_rel_err']:.4f}), turning {r['turn_rate_err']:.5f} rad/τ, "
+            f"γ R² {r['gamma_r2']:.5f}")
+    steps = max(1, round(duration / hold))
+    seq = []
+    for sd in seeds:
+        snap, heading = _start(sd)
+        seq.append(F.sequence_case(tables, F.random_controls(sd, steps, (False, False, True)),
+                                   hold=hold, snapshot=snap, heading=heading, model="chemoeh"))
+    worst_cell = max(cells, key=lambda r: r["speed_rel_err"])
+    out = {"table_key": tables.key, "sp": list(BEYOND_SP),
+           "speed_rel_err": max(r["speed_rel_err"] for r in at),
+           "turn_rate_err": max(r["turn_rate_err"] for r in at),
+           "gamma_r2": min(r["gamma_r2"] for r in at),
+           "constant": at,
+           "cells": {"count": len(cells), "speed_rel_err": worst_cell["speed_rel_err"],
+                     "worst_sp": float(tables.spec.viscosity_span ** worst_cell["u"][2]),
+                     "turn_rate_err": max(r["turn_rate_err"] for r in cells),
+                     "gamma_r2": min(r["gamma_r2"] for r in cells)},
+           "sequences": {"count": len(seq), "hold": hold, "duration": duration,
+                         "median_path_rel_err": float(np.median([r["path_rel_err"]
+                                                                 for r in seq])),
+                         "path_rel_err": max(r["path_rel_err"] for r in seq),
+                         "heading_err": max(r["heading_err"] for r in seq),
+                         "displacement_rel_err": _displacement_rel_err(seq)}}
+    log(f"  viscosity table: worst at Sp {BEYOND_SP}: speed {out['speed_rel_err']:.4f}; "
+        f"worst cell centre past Sp 2 (Sp {out['cells']['worst_sp']:.2f}): "
+        f"{out['cells']['speed_rel_err']:.4f}; random Sp every {hold:g} τ: median path error "
+        f"{out['sequences']['median_path_rel_err']:.3f}, mean displacement "
+        f"{out['sequences']['displacement_rel_err']:+.3f}")
+    return out
+
+
+def _displacement_rel_err(seq: list[dict]) -> float:
+    """Signed relative error of the phase model's mean net displacement (L) against the
+    reference's, over the sequences."""
+    ref = np.mean([np.hypot(*(r["ref"]["heads"][-1] - r["ref"]["heads"][0])) for r in seq])
+    got = np.mean([np.hypot(*(r["phase"]["heads"][-1] - r["phase"]["heads"][0])) for r in seq])
+    return float(got / ref - 1)
 
 
 def _viscosity_report(tables: PhaseTables, seeds: list[int], hold: float, duration: float,

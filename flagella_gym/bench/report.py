@@ -195,7 +195,18 @@ SECTIONS: dict[str, Section] = {
          Row("decoupled against itself 1 % of a period late: path, worst",
              "self.path_rel_err", _pct),
          Row("decoupled against itself: heading, worst, rad", "self.heading_err", "{:.3f}"),
-         Row("held-out sequences", "sequences.count", "{}"))),
+         Row("held-out sequences", "sequences.count", "{}"),
+         Row("past the decoupling region (chemoEH viscosity table vs chemoEH): speed at "
+             "Sp 3, 5, 8, worst relative error", "beyond_decoupling.speed_rel_err", _pct,
+             "≤ 2 %"),
+         Row("past the decoupling region: turning at Sp 3, 5, 8, worst error, rad/τ",
+             "beyond_decoupling.turn_rate_err", "{:.2g}", "≤ 0.002"),
+         Row("past the decoupling region: speed at every cell centre past Sp 2, worst "
+             "relative error", "beyond_decoupling.cells.speed_rel_err", _pct),
+         Row("past the decoupling region: random Sp every 4 τ, end position / path length, "
+             "median", "beyond_decoupling.sequences.median_path_rel_err", _pct),
+         Row("past the decoupling region: random Sp, mean net displacement, signed relative "
+             "error", "beyond_decoupling.sequences.displacement_rel_err", _pct))),
     "phase": Section(
         "Phase model speed", "Raw phase-model steps (0.5 τ each) at N = 1 and N = 1024 "
         "against the decoupled Simulation's set_params + advance in the same run.",

@@ -99,7 +99,7 @@ class SwimmerEnv(gym.Env):
         self.activity_span, self.viscosity_span = activity_span, viscosity_span
         self.max_curvature = max_curvature
         self.options = SolverOptions(points=points, integrator=integrator)
-        self._rung.prepare(self.base_params, self.options, self._spans())
+        self._rung.prepare(self.base_params, self.options, self._spans(), actions)
         self._check_action_box()
         self._task = self.make_task(1)
         self.render_mode = render_mode
@@ -205,7 +205,7 @@ class SwimmerEnv(gym.Env):
         phase = int(self.np_random.integers(START_PHASES))
         heading = float(self.np_random.uniform(-math.pi, math.pi))
         self._sim = self._rung.start(self.base_params, self.options, self._spans(), phase,
-                                     heading)
+                                     heading, self.action_names)
         self._advanced = None
         self._t0 = self._sim.t
         self._action = np.zeros(len(self.action_names))

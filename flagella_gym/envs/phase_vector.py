@@ -112,7 +112,7 @@ class PhaseVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         tables = get_rung("phase").tables(template.base_params, template.options,
-                                          template._spans())
+                                          template._spans(), template.action_names)
         self.swimmers = PhaseSwimmers(tables, num_envs, parallel=(
             num_envs >= PARALLEL_FROM if parallel is None else bool(parallel)))
         self.task = template.make_task(num_envs)

@@ -19,13 +19,15 @@ fidelity``), :mod:`.floquet` (how long the mechanistic beat remembers a perturba
 
 from .assembly import assemble
 from .build import build_tables, cache_path
-from .cache import DATA_DIR, DEFAULT_TABLE, covers, default_tables, tables_for
+from .cache import DATA_DIR, DEFAULT_TABLE, SHIPPED_TABLES, covers, default_tables, tables_for
 from .sampling import build_point
-from .table_spec import FORMAT, REFERENCE, StaleTableError, TableSpec, default_spec
+from .table_spec import (FORMAT, REFERENCE, StaleTableError, TableSpec, default_spec,
+                         viscosity_spec)
 from .swimmer import PhaseSwimmers
 from .table import PhaseTables, load_tables
 
 __all__ = ["PhaseSwimmers", "PhaseTables", "StaleTableError", "TableSpec", "assemble",
            "build_point", "build_tables",
            "cache_path", "covers", "default_spec", "default_tables", "load_tables",
-           "tables_for", "DATA_DIR", "DEFAULT_TABLE", "FORMAT", "REFERENCE"]
+           "tables_for", "viscosity_spec", "DATA_DIR", "DEFAULT_TABLE", "SHIPPED_TABLES",
+           "FORMAT", "REFERENCE"]

@@ -8,9 +8,11 @@ settle on the new cycle; the model lets them relax to u at first order, per axis
 
     dũ_k/dt = (u_k − ũ_k) / τ_k,      dũ_φ,k/dt = (u_k − ũ_φ,k) / τ_φ,k,      dφ/dt = 1/T(ũ_φ)
 
-(τ, τ_φ from the table's spec: measured step responses of the decoupled model).  The shape is
-taken on the cycle family at the table phase ψ = φ + o(ũ), where o is the isochron offset
-(:func:`~flagella_gym.phase.assembly.assemble`): γ(s, t) = Γ(s; ψ, ũ).  The rigid-body velocity
+(τ, τ_φ from the table's spec: measured step responses of the mechanistic model; where the
+spec gives ``falling_relaxation``, a control relaxing downwards (u_k < ũ_k) uses those times
+instead -- chemoEH's beat takes a higher Sp within a beat but a lower one over several).
+The shape is taken on the cycle family at the table phase ψ = φ + o(ũ), where o is the
+isochron offset (:func:`~flagella_gym.phase.assembly.assemble`): γ(s, t) = Γ(s; ψ, ũ).  The rigid-body velocity
 is the decoupled model's balance A(Γ) applied to the rate of change of that shape, which is
 linear in γ_t = Γ_ψ ψ̇ + Γ_ũ ũ̇:
 
@@ -176,6 +178,8 @@ class PhaseSwimmers:
         relaxation: τ_k of (activity, asymmetry, viscosity), each > 0, τ (default: the
             table spec's, with which its phases were calibrated).
         phase_relaxation: the same for the control that sets the phase speed.
+        falling_relaxation: τ_k of both while a control falls (u_k < ũ_k) (default: the
+            table spec's; None there: ``relaxation`` and ``phase_relaxation`` both ways).
         substep: pose/phase integration sub-step, τ, in (0, 0.5].
         shape_velocity: gain of the shape-change velocity W·ũ̇ (1: the decoupled balance).
         parallel: step the swimmers on all numba threads (same results bit for bit).
@@ -184,6 +188,7 @@ class PhaseSwimmers:
     def __init__(self, tables: PhaseTables, n: int, *,
                  relaxation: tuple[float, float, float] | None = None,
                  phase_relaxation: tuple[float, float, float] | None = None,
+                 falling_relaxation: tuple[float, float, float] | None = None,
                  substep: float = 0.1, shape_velocity: float = 1.0, parallel: bool = False):
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
@@ -192,6 +197,9 @@ class PhaseSwimmers:
                             else relaxation)
         phase_relaxation = _times("phase_relaxation", tables.spec.phase_relaxation
                                   if phase_relaxation is None else phase_relaxation)
+        falling = (tables.spec.falling_relaxation if falling_relaxation is None
+                   else falling_relaxation)
+        falling = None if falling is None else _times("falling_relaxation", falling)
         if not (math.isfinite(shape_velocity) and shape_velocity >= 0):
             raise ValueError(f"shape_velocity must be a gain in [0, inf), got {shape_velocity!r}")
         if not (0.0 < substep <= 0.5):
@@ -200,6 +208,7 @@ class PhaseSwimmers:
         self.n = int(n)
         self.relaxation = relaxation
         self.phase_relaxation = phase_relaxation
+        self.falling_relaxation = falling
         self.substep = float(substep)
         self.parallel = bool(parallel)
         self._kernel = _step_parallel if parallel else _step
@@ -328,9 +337,12 @@ class PhaseSwimmers:
         self.t[idx] += dt
 
     def _table(self) -> "PhaseTable":
-        """The compiled kernels' view of the tables and relaxation times."""
-        return PhaseTable(self._vel, self._aux, self._shape, self.relaxation,
-                          self.phase_relaxation)
+        """The compiled kernels' view of the tables and relaxation times (rising, falling)."""
+        fall = getattr(self, "falling_relaxation", None)   # absent from older pickles
+        return PhaseTable(self._vel, self._aux, self._shape,
+                          np.stack([self.relaxation, self.relaxation if fall is None else fall]),
+                          np.stack([self.phase_relaxation,
+                                    self.phase_relaxation if fall is None else fall]))
 
     def fields(self, sensor_index: np.ndarray,
                rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -388,7 +400,8 @@ class PhaseTable(NamedTuple):
     M' phase samples): ``vel`` (na, nc, nv, M', 12) -- V_cycle (3) then W (3 × 3) per grid
     point and phase --, ``aux`` (na, nc, nv, 5) -- isochron offset o, ∂o/∂(a, c, v),
     frequency 1/T --, the grid ``shape`` (3,) int64, and the relaxation times ``tau``,
-    ``tau_phase`` (3,) τ of the effective controls."""
+    ``tau_phase`` (2, 3) τ of the effective controls: row 0 while a control rises towards its
+    target (u_k ≥ ũ_k), row 1 while it falls."""
 
     vel: np.ndarray
     aux: np.ndarray
@@ -410,7 +423,8 @@ class SwimmerState(NamedTuple):
 
 class SubSteps(NamedTuple):
     """``nsub`` sub-steps of ``h`` τ, over which an effective control's distance to its
-    target shrinks by the factors ``decay`` = e^{−h/τ}, ``decay_phase`` = e^{−h/τ_φ} (3,)."""
+    target shrinks by the factors ``decay`` = e^{−h/τ}, ``decay_phase`` = e^{−h/τ_φ} (2, 3):
+    rows as :class:`PhaseTable`'s ``tau``."""
 
     h: float
     nsub: int
@@ -562,13 +576,13 @@ def _body(vel, aux, shape, tau, phase, ueff, uphase, u, buf, abuf, v):  # pragma
     _interp(vel, psi, ueff, shape, buf)
     psidot = _freq_at(aux, uphase, shape)  # 1/T(ũ_φ)
     for k in range(3):
-        rate = (u[k] - ueff[k]) / tau[k]
+        rate = (u[k] - ueff[k]) / tau[0 if u[k] >= ueff[k] else 1, k]
         psidot += abuf[1 + k] * rate
     scale = psidot / abuf[4]              # × T(ũ)
     for r in range(3):
         v[r] = buf[r] * scale
     for k in range(3):
-        rate = (u[k] - ueff[k]) / tau[k]
+        rate = (u[k] - ueff[k]) / tau[0 if u[k] >= ueff[k] else 1, k]
         if rate != 0.0:
             for r in range(3):
                 v[r] += buf[3 + 3 * k + r] * rate
@@ -629,8 +643,9 @@ def _step_swimmer(n, state, u, sub, table, scratch):  # pragma: no cover
     f0 = _freq_at(aux, up, shape)
     for _ in range(sub.nsub):
         for k in range(3):
-            ue[k] = un[k] + (ue[k] - un[k]) * decay[k]
-            up[k] = un[k] + (up[k] - un[k]) * decay_phase[k]
+            # the distance to the target never changes sign: one row per hold
+            ue[k] = un[k] + (ue[k] - un[k]) * decay[0 if un[k] >= ue[k] else 1, k]
+            up[k] = un[k] + (up[k] - un[k]) * decay_phase[0 if un[k] >= up[k] else 1, k]
         f1 = _freq_at(aux, up, shape)
         ph += 0.5 * h * (f0 + f1)
         ph -= math.floor(ph)

@@ -1,5 +1,6 @@
 """What a phase table is built from: :class:`TableSpec` (its hash is the table's key), the
-shipped table's spec (:func:`default_spec`) and the indices of its grid.
+shipped tables' specs (:func:`default_spec`, :func:`viscosity_spec`; by name in
+:data:`SHIPPED_SPECS`) and the indices of its grid.
 
 For every control u = (μa, C, Sp) of a grid the swimmer's beat is a periodic orbit of period
 T(u); a table samples each orbit at ``phases`` equally spaced table phases (:mod:`.table`).
@@ -13,6 +14,11 @@ Viscosity axis (``viscosity_model``, e.g. "chemoeh"): the decoupled beat does no
 so the Sp dependence comes from the viscosity model's limit cycles, combined with the table
 model's in :func:`~.assembly.assemble`.  The viscosity model's cycles at v = 0 are *reference
 points* of the build (index (i, j, :data:`REFERENCE`)), not grid points.
+
+Beyond the decoupling region (Sp/Sp_base > 2 on the bull-sperm set) the beat itself changes
+with Sp, so no decoupled cycle stands for it: :func:`viscosity_spec` tabulates chemoEH's own
+cycles along a fine viscosity axis, for envs whose only action is the viscosity (one-point
+activity and asymmetry axes; docs/phase-model.md).
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from ..parameters import SwimmerParams, check_range, default_swimmer_params
 from ..simulation.options import SolverOptions
 
 __all__ = ["FORMAT", "OVERSAMPLE", "REFERENCE", "POINT_MODELS", "StaleTableError", "TableSpec",
-           "default_spec", "grid_indices", "build_indices"]
+           "default_spec", "viscosity_spec", "SHIPPED_SPECS", "grid_indices", "build_indices"]
 
 #: bump when the stored layout or the way tables are computed changes (5: fields on 16-bit
 #: levels, stored by :mod:`.field_codec`)
@@ -64,6 +70,9 @@ class TableSpec:
         relaxation, phase_relaxation: the phase model's transient constants τ_k (τ) per axis
             (activity, asymmetry, viscosity), measured from step responses of the decoupled
             model (docs/phase-model.md); the isochron calibration below is made with them.
+        falling_relaxation: None, or the transient constants τ_k (τ) of both effective
+            controls while a control falls (u_k < ũ_k; :mod:`.swimmer`), where the beat takes
+            a lower value more slowly than a higher one.  Part of the key only when set.
         switch_time: τ after a switch from the base cycle at which the isochron offset of
             each cycle is measured (0: no calibration, phases aligned by the mode only).  The
             switches run in the model of the point (``point_model``), from that model's base
@@ -89,6 +98,7 @@ class TableSpec:
     phase_relaxation: tuple[float, float, float] = (0.3, 0.5, 1.0)
     switch_time: float = 24.0
     viscosity_model: str | None = None
+    falling_relaxation: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.model not in POINT_MODELS:
@@ -115,8 +125,10 @@ class TableSpec:
             raise ValueError(f"phases must be an even integer in [8, inf), got {self.phases!r}")
         if not isinstance(self.points, (int, np.integer)) or self.points < 5:
             raise ValueError(f"points must be an integer in [5, inf), got {self.points!r}")
-        for name in ("relaxation", "phase_relaxation"):
+        for name in ("relaxation", "phase_relaxation", "falling_relaxation"):
             value = getattr(self, name)
+            if value is None and name == "falling_relaxation":
+                continue
             if len(value) != 3 or not all(math.isfinite(x) and x > 0 for x in value):
                 raise ValueError(f"{name} must be 3 finite times in (0, inf) τ, got {value!r}")
             object.__setattr__(self, name, tuple(float(x) for x in value))
@@ -147,16 +159,19 @@ class TableSpec:
         d = dataclasses.asdict(self)
         d["params"] = self.params.as_dict()
         d["relaxation"], d["phase_relaxation"] = list(self.relaxation), list(self.phase_relaxation)
-        if d["viscosity_model"] is None:
-            del d["viscosity_model"]   # keys of tables without a viscosity model unchanged
+        for name in ("viscosity_model", "falling_relaxation"):
+            if d[name] is None:
+                del d[name]   # keys of tables without them unchanged
+            elif name == "falling_relaxation":
+                d[name] = list(d[name])
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TableSpec:
         d = dict(d)
         d["params"] = SwimmerParams(**d["params"])
-        for name in ("relaxation", "phase_relaxation"):
-            if name in d:
+        for name in ("relaxation", "phase_relaxation", "falling_relaxation"):
+            if d.get(name) is not None:
                 d[name] = tuple(d[name])
         return cls(**d)
 
@@ -171,6 +186,31 @@ def default_spec(**changes) -> TableSpec:
     """The spec of the shipped table (bull sperm, the env's default spans; viscosity axis
     v = -1, 0, 1 from chemoEH), with ``changes`` (e.g. the env's parameters and spans)."""
     return TableSpec(**{"n_viscosity": 3, "viscosity_model": "chemoeh", **changes})
+
+
+def viscosity_spec(**changes) -> TableSpec:
+    """The spec of the shipped chemoEH viscosity table: chemoEH's own limit cycles at
+    Sp = Sp_base·8^v on 65 points of v (Sp 1/8 to 8, steps of 8^(1/32) ≈ 1.07: the speed falls
+    fivefold between Sp 5 and 7, and a coarser axis missed that knee by up to 60 %), activity
+    and asymmetry at their base values (one-point axes), with the viscosity axis' transient
+    constants fitted to chemoEH's responses to steps in Sp, up and down (docs/phase-model.md).
+    ``changes`` as for :func:`default_spec`."""
+    return TableSpec(**{"model": "chemoeh", "viscosity_span": 8.0, "n_activity": 1,
+                        "n_asymmetry": 1, "n_viscosity": 65,
+                        "relaxation": VISCOSITY_RELAXATION,
+                        "phase_relaxation": VISCOSITY_RELAXATION,
+                        "falling_relaxation": VISCOSITY_FALLING_RELAXATION, **changes})
+
+
+#: transient constants (activity, asymmetry, viscosity), τ, of :func:`viscosity_spec` while a
+#: control rises and while it falls: the viscosity ones fitted to chemoEH's steps up and down
+#: in Sp (docs/phase-model.md); the other axes are one-point there, so theirs never act
+VISCOSITY_RELAXATION = (0.3, 0.5, 1.0)
+VISCOSITY_FALLING_RELAXATION = (0.3, 0.5, 4.0)
+
+#: the shipped tables by name (``flagella-gym phase-tables --ship NAME``): their specs, whose
+#: files are ``flagella_gym/phase/data/NAME.npz``
+SHIPPED_SPECS = {"bull-sperm": default_spec, "bull-sperm-viscosity": viscosity_spec}
 
 
 def grid_indices(spec: TableSpec) -> list[tuple[int, int, int]]:

@@ -26,13 +26,16 @@ class MechanisticRung:
         self.name = name
 
     def prepare(self, params: SwimmerParams, options: SolverOptions,
-                spans: tuple[float, float, float]) -> None:
+                spans: tuple[float, float, float],
+                actions: tuple[str, ...] = ("activity", "viscosity", "asymmetry")) -> None:
         """Spans within the documented maxima (:mod:`.spans`; ValueError naming the span
-        otherwise); the limit cycle is computed (and cached) on demand."""
+        otherwise; checked whatever the actions); the limit cycle is computed (and cached)
+        on demand."""
         check_spans(*spans, model=self.name)
 
     def start(self, params: SwimmerParams, options: SolverOptions,
-              spans: tuple[float, float, float], phase: int, heading: float) -> Simulation:
+              spans: tuple[float, float, float], phase: int, heading: float,
+              actions: tuple[str, ...] = ("activity", "viscosity", "asymmetry")) -> Simulation:
         cycle = limit_cycle(self.name, params, options, phases=START_PHASES)
         return Simulation.restore(place(cycle.snapshots[phase], 0.0, 0.0, heading))
 

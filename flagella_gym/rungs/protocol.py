@@ -72,15 +72,19 @@ class Rung(Protocol):
     vector_env: str
 
     def prepare(self, params: SwimmerParams, options: SolverOptions,
-                spans: tuple[float, float, float]) -> None:
+                spans: tuple[float, float, float],
+                actions: tuple[str, ...] = ("activity", "viscosity", "asymmetry")) -> None:
         """Check, when an env is made, that this rung can serve its base ``params``,
-        ``options`` and action ``spans`` (activity_span, viscosity_span, max_curvature);
-        ValueError saying what is missing (and what to run) if not."""
+        ``options``, action ``spans`` (activity_span, viscosity_span, max_curvature) and the
+        ``actions`` it takes (an action it does not take holds its base value); ValueError
+        saying what is missing (and what to run) if not."""
 
     def start(self, params: SwimmerParams, options: SolverOptions,
-              spans: tuple[float, float, float], phase: int, heading: float) -> Swimmer:
+              spans: tuple[float, float, float], phase: int, heading: float,
+              actions: tuple[str, ...] = ("activity", "viscosity", "asymmetry")) -> Swimmer:
         """A swimmer at ``params`` on its limit cycle at starting phase ``phase`` (of
-        :data:`START_PHASES`), base at the origin, head angle ``heading``."""
+        :data:`START_PHASES`), base at the origin, head angle ``heading``, for an env taking
+        ``actions``."""
 
     def restore(self, snapshot: Any) -> Swimmer:
         """The swimmer a :meth:`Swimmer.snapshot` was taken of, continuing identically."""
