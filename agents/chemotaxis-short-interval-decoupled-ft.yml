@@ -1,9 +1,10 @@
 # The ladder's second step for the short-interval task: the phase-rung policy of
 # agents/chemotaxis-short-interval-ppo.yml (shipped in
 # flagella_gym/agents/policies/chemotaxis-short-interval-ppo/) fine-tuned with PPO on the
-# decoupled rung, 8 SubprocVecEnv workers.  The same PPO settings as the pretraining (the
-# learning rate 3e-4; 1e-4 over 60 000 steps recovered nothing).  Before, during and after:
-# docs/training.md, "Along the ladder".
+# decoupled rung, 8 SubprocVecEnv workers, at the pretraining's learning rate (1e-4 over
+# 60 000 steps recovered nothing).  After 600 000 steps it reaches the source in 0.80 of 30
+# held-out decoupled episodes and 0.60 of 30 on chemoEH, against 0.03 and 0.03 before
+# (docs/training.md, "Along the ladder").
 #
 #   flagella-gym train --config agents/chemotaxis-short-interval-decoupled-ft.yml \
 #       --out runs/short-decoupled-ft
