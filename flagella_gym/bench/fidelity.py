@@ -29,7 +29,7 @@ Fidelity (worst case over the cases run, never the mean):
    table exists and ``viscosity_sequences`` > 0): that table against chemoEH at constant Sp 3,
    5 and 8 (speed, turning, γ R²), at every cell centre past Sp 2 (the knee where the speed
    falls fivefold), and under random viscosity actions held ``viscosity_hold`` τ for
-   ``duration`` τ (end-position error over the path, heading error, mean speed).
+   ``duration`` τ (end-position error over the path, heading error, mean net displacement).
 
 Speed: raw model steps per second (``dt`` τ each) at N = 1 and N = ``swimmers``, with the
 decoupled :class:`~flagella_gym.simulation.Simulation` measured in the same run as the baseline.

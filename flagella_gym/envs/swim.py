@@ -47,9 +47,9 @@ target_speed=0.02 | (low, high), energy_cost=0.0, **base_options)`` -- base opti
 
 from __future__ import annotations
 
-import numpy as np
-
 from collections.abc import Sequence
+
+import numpy as np
 
 from ..parameters import check_range
 from .base import SwimmerEnv
