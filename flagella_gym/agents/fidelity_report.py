@@ -25,8 +25,8 @@ import json
 import os
 from typing import Any, Callable, Sequence
 
-from .evaluation import EpisodeOutcome, compare_policies, summarize_outcomes
 from ..strict_json import strict
+from .evaluation import EpisodeOutcome, compare_policies, summarize_outcomes
 from .ranking import compare_rungs, mean_interval, wilson_interval
 
 __all__ = ["panel", "run_fidelity_report", "format_markdown", "REFERENCE_RUNG", "TARGETS",

@@ -13,8 +13,9 @@ Reports runs/s, the 2-worker speedup and two projections of all 5460 runs on 2 w
 
 The two cases take turns, ``repeats`` rounds (:mod:`.repeats`): every figure is the median
 over the rounds, the speed-ups with their spread.  ``speedup_2_workers`` is the ratio of wall
-times, cluster start-up included (a few seconds, which a full sweep amortises); ``speedup_2_workers_runs_only`` the ratio of the spans from the
-first run's start to the last run's end (the records' ``started`` and ``wall_time_s``), and
+times, cluster start-up included (a few seconds, which a full sweep amortises);
+``speedup_2_workers_runs_only`` the ratio of the spans from the first run's start to the last
+run's end (the records' ``started`` and ``wall_time_s``), and
 ``overhead_s_*`` the rest of each wall time (cluster start-up, teardown, reading the store).
 ``run_time_ratio_2_workers`` is the summed worker time on 2 workers over that on 1: above 1
 where the two cores slow each other down (shared caches and memory bandwidth).

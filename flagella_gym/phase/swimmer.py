@@ -209,6 +209,7 @@ class PhaseSwimmers:
         self.relaxation = relaxation
         self.phase_relaxation = phase_relaxation
         self.falling_relaxation = falling
+        self._tau, self._tau_phase = self._relaxation_rows()
         self.substep = float(substep)
         self.parallel = bool(parallel)
         self._kernel = _step_parallel if parallel else _step
@@ -337,12 +338,16 @@ class PhaseSwimmers:
         self.t[idx] += dt
 
     def _table(self) -> "PhaseTable":
-        """The compiled kernels' view of the tables and relaxation times (rising, falling)."""
-        fall = getattr(self, "falling_relaxation", None)   # absent from older pickles
-        return PhaseTable(self._vel, self._aux, self._shape,
-                          np.stack([self.relaxation, self.relaxation if fall is None else fall]),
-                          np.stack([self.phase_relaxation,
-                                    self.phase_relaxation if fall is None else fall]))
+        """The compiled kernels' view of the tables and relaxation times."""
+        return PhaseTable(self._vel, self._aux, self._shape, self._tau, self._tau_phase)
+
+    def _relaxation_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """τ and τ_φ as the kernels read them, (2, 3) each: rising, then falling (the rising
+        times again without ``falling_relaxation``); made once, not per step."""
+        fall = self.falling_relaxation
+        return (np.stack([self.relaxation, self.relaxation if fall is None else fall]),
+                np.stack([self.phase_relaxation,
+                          self.phase_relaxation if fall is None else fall]))
 
     def fields(self, sensor_index: np.ndarray,
                rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -373,12 +378,14 @@ class PhaseSwimmers:
     def __getstate__(self) -> dict:
         # the compiled kernel and the derived arrays are rebuilt from the tables on load
         state = {k: v for k, v in self.__dict__.items()
-                 if k not in ("_kernel", "_vel", "_aux", "_fields")}
+                 if k not in ("_kernel", "_vel", "_aux", "_fields", "_tau", "_tau_phase")}
         state["_gain"] = self._gain
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        self.__dict__.setdefault("falling_relaxation", None)   # absent from older pickles
+        self._tau, self._tau_phase = self._relaxation_rows()
         self._kernel = _step_parallel if self.parallel else _step
         derived = _derived(self.tables, self._gain)
         self._vel, self._aux, self._fields = derived["vel"], derived["aux"], derived["fields"]
