@@ -97,6 +97,37 @@ def test_documented_maxima_are_what_the_shipped_map_measured():
         assert sum(c["failures"] for c in maxima) <= 1e-3 * sum(c["steps"] for c in maxima)
 
 
+def test_the_wellposedness_command_writes_a_map_over_sp_one_eighth_to_8(tmp_path, monkeypatch,
+                                                                         capsys):
+    """The contract: `flagella-gym wellposedness …` as the shipped map was made, its JSON
+    covering Sp from 1/8 to 8 about the base -- here on a grid cut to the base activity and
+    C = 0 at Sp/Sp_base 1/8, 1 and 8, with the switching cases at one interval and 10 steps
+    (the full grid is the shipped map's, tested above).  chemoEH completes and beats at every
+    Sp, its Ĥ rises past the decoupling limit at 8 (docs/model.md §5.3), and random extreme
+    actions at the rung's maxima (viscosity_span 8) do not fail."""
+    from flagella_gym.bench import wellposedness as W
+    from flagella_gym.cli import main
+    monkeypatch.setattr(W, "ACTIVITY_FACTORS", (1.0,))
+    monkeypatch.setattr(W, "CURVATURES", (0.0,))
+    monkeypatch.setattr(W, "SP_FACTORS", (0.125, 1.0, 8.0))
+    monkeypatch.setattr(W, "STRESS_INTERVALS", (0.5,))
+    monkeypatch.setattr(W, "STRESS_TAU", {"chemoeh": 1.0})
+    out = tmp_path / "map.json"
+    assert main(["wellposedness", "--store", str(tmp_path / "store"), "--out", str(out),
+                 "--models", "chemoeh", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["failures"] == {"chemoeh": 0} and summary["constant_failed"] == {"chemoeh": 0}
+    data = json.loads(out.read_text())
+    rows = data["constant"]["chemoeh"]
+    base = data["base"]["sp"]
+    assert sorted(r["sp"] / base for r in rows) == pytest.approx([0.125, 1.0, 8.0])
+    assert all(r["status"] == "completed" and r["beats"] for r in rows)
+    ratio = {round(r["sp"] / base, 3): r["decoupling_ratio"] for r in rows}
+    assert ratio[1.0] < DECOUPLING_LIMIT < ratio[8.0]
+    spans = {c["viscosity_span"] for c in data["stress"]["chemoeh"]}
+    assert max(spans) == max_spans("chemoeh")["viscosity_span"] == 8.0
+
+
 def _extreme_episode(model: str, steps: int, interval: float, seed: int = 0) -> dict:
     env = gym.make("flagella_gym/Chemotaxis-v0", model=model, actions=ALL_ACTIONS,
                    control_interval=interval, max_time=steps * interval, domain_radius=1e6,
