@@ -2,9 +2,10 @@
 # agents/chemotaxis-short-interval-ppo.yml (shipped in
 # flagella_gym/agents/policies/chemotaxis-short-interval-ppo/) fine-tuned with PPO on the
 # decoupled rung, 8 SubprocVecEnv workers, at the pretraining's learning rate (1e-4 over
-# 60 000 steps recovered nothing).  After 600 000 steps it reaches the source in 0.80 of 30
-# held-out decoupled episodes and 0.60 of 30 on chemoEH, against 0.03 and 0.03 before
-# (docs/training.md, "Along the ladder").
+# 60 000 steps recovered nothing).  After 600 000 steps, drawing its actions as in training,
+# it reaches the source in 1.00 of 30 held-out decoupled episodes and 0.93 of 30 on chemoEH,
+# against 0.00 and 0.03 before (0.80 and 0.60 playing its mean action; docs/training.md,
+# "Along the ladder"; agents/ladder_transfer.py).
 #
 #   flagella-gym train --config agents/chemotaxis-short-interval-decoupled-ft.yml \
 #       --out runs/short-decoupled-ft

@@ -341,14 +341,16 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if config is None:
         raise ValueError(f"policy: no config.json beside {policy!r} (use a run folder's model.zip)")
     env_kwargs = dict(config.env_kwargs, model=args.model)
-    policies = {"shipped": ("shipped", policy), "scripted": ("scripted", None),
-                "random": ("random", args.seed)}
+    policies = {"shipped": ("sampled" if args.sample_actions else "shipped", policy),
+                "scripted": ("scripted", None), "random": ("random", args.seed)}
     results = compare_policies(policies, config.env_id, env_kwargs, args.episodes, args.seed,
                                workers=args.workers, progress=not args.json,
                                scheduler=args.scheduler)
     table = {name: summarize_outcomes(out) for name, out in results.items()}
     if not args.json:
-        print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}")
+        print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}"
+              + (", the policy's actions drawn from its distribution" if args.sample_actions
+                 else ""))
         print(format_table(table))
     if args.plot:
         from .figures.policy_comparison import plot_evaluation
@@ -716,6 +718,9 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.add_argument("--model", choices=("phase", "decoupled", "chemoeh"), default="decoupled",
                     help="the rung to evaluate on (any: a policy runs unchanged on each)")
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
+    ev.add_argument("--sample-actions", action="store_true",
+                    help="draw the policy's actions from its distribution, as in training "
+                    "(seeded per episode), instead of playing its mean action")
     _add_episode_workers(ev)
     ev.add_argument("--plot", help="write a PNG of the comparison")
     _add_json(ev, "table")

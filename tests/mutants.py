@@ -247,6 +247,23 @@ def wilson_as_normal():
     ranking.wilson_interval = interval
 
 
+def recovery_ignores_before():
+    from flagella_gym.agents import ranking
+    original = ranking.recovered_fraction
+    def share(source, before, after, resamples=10_000, seed=0):   # after / source: no baseline
+        _, low, high = original(source, before, after, resamples, seed)
+        return float(np.mean(after) / np.mean(source)), low, high
+    ranking.recovered_fraction = share
+
+
+def sampled_plays_the_mean():
+    from flagella_gym.agents import evaluation
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.model.predict(observation, state=state, episode_start=episode_start,
+                                  deterministic=True)
+    evaluation.SampledActions.predict = predict
+
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -275,6 +292,8 @@ MUTANTS = {
     "mmrv_counts_swaps": "tests/test_policy_fidelity.py::test_mmrv_is_simplers_mean_maximum_rank_violation",
     "srcc_on_values": "tests/test_policy_fidelity.py::test_srcc_is_spearmans_rank_correlation",
     "wilson_as_normal": "tests/test_policy_fidelity.py::test_wilson_interval_matches_its_closed_form_and_stays_in_the_unit_interval",
+    "sampled_plays_the_mean": "tests/test_agents.py::test_sampled_actions_are_the_policys_gaussian_draws_seeded_per_episode",
+    "recovery_ignores_before": "tests/test_policy_fidelity.py::test_recovered_fraction_is_the_share_of_the_gap_with_a_bootstrap_interval",
     "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
 }
 

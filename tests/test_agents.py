@@ -18,7 +18,7 @@ from flagella_gym.agents import (
 )
 from flagella_gym.agents.controllers import SpeedLookupController
 from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
-from flagella_gym.agents.training import TrainConfig, load_policy, train
+from flagella_gym.agents.training import SHIPPED_POLICY, TrainConfig, load_policy, train
 
 CHEMOTAXIS = "flagella_gym/Chemotaxis-v0"
 NAMES = ("activity", "asymmetry")
@@ -140,15 +140,64 @@ def test_behaviour_cloning_fits_the_demonstrated_actions():
 
 def test_evaluation_results_do_not_depend_on_the_worker_count():
     """The same seeds in one process or spread over two workers: identical outcomes (each
-    episode seeds its env and its random policy from its own seed)."""
+    episode seeds its env, its random policy and a sampling policy's draws from its own
+    seed)."""
     env_kwargs = {"model": "decoupled", "control_interval": 2.0, "max_time": 10.0}
-    policies = {"scripted": ("scripted", None), "random": ("random", 0)}
+    policies = {"scripted": ("scripted", None), "random": ("random", 0),
+                "sampled": ("sampled", SHIPPED_POLICY)}
     serial = compare_policies(policies, CHEMOTAXIS, env_kwargs, episodes=3, seed=40, workers=1)
     parallel = compare_policies(policies, CHEMOTAXIS, env_kwargs, episodes=3, seed=40,
                                 workers=2)
     assert serial == parallel
     assert [o.seed for o in serial["random"]] == [40, 41, 42]
     assert len({o.final_distance for o in serial["random"]}) == 3   # three different episodes
+
+
+def test_sampled_actions_are_the_policys_gaussian_draws_seeded_per_episode():
+    """("sampled", path) plays the trained policy's actions drawn from its distribution: the
+    first action is mean + std·z with z torch's normal draw from the episode's own seed
+    (clipped to the box), an episode repeats bit for bit, it differs from the mean-action
+    episode, and torch's global generator is left as it was."""
+    import torch
+
+    from flagella_gym.agents.evaluation import SampledActions, build_policy
+    env = gym.make(CHEMOTAXIS, model="phase", control_interval=2.0, max_time=20.0)
+    obs, _ = env.reset(seed=7)
+    model = build_policy(("shipped", SHIPPED_POLICY), env)
+    sampler = build_policy(("sampled", (SHIPPED_POLICY, 7)), env)
+    assert isinstance(sampler, SampledActions)
+    before = torch.get_rng_state()
+    drawn, _ = sampler.predict(obs)
+    assert torch.equal(torch.get_rng_state(), before)
+    mean, _ = model.predict(obs, deterministic=True)
+    std = np.exp(model.policy.log_std.detach().numpy())
+    torch.manual_seed(int(np.random.SeedSequence([7, 0]).generate_state(1)[0]))
+    z = torch.randn(mean.shape).numpy()
+    assert np.allclose(drawn, np.clip(mean + std * z, -1.0, 1.0), atol=1e-6)
+    kwargs = {"model": "phase", "control_interval": 2.0, "max_time": 40.0}
+    first = compare_policies({"s": ("sampled", SHIPPED_POLICY),
+                              "m": ("shipped", SHIPPED_POLICY)}, CHEMOTAXIS, kwargs,
+                             episodes=2, seed=7)
+    again = compare_policies({"s": ("sampled", SHIPPED_POLICY)}, CHEMOTAXIS, kwargs,
+                             episodes=2, seed=7)
+    assert first["s"] == again["s"]
+    assert all(a.episode_return != b.episode_return for a, b in zip(first["s"], first["m"]))
+
+
+def test_evaluate_sample_actions_draws_the_policys_actions_reproducibly(capsys):
+    """`evaluate --sample-actions`: the shipped policy's row is the sampled policy's (the
+    same outcomes twice, another mean return than its mean action's); the other rows are
+    unchanged."""
+    from flagella_gym.cli import main
+    argv = ["evaluate", "--model", "phase", "--episodes", "2", "--json"]
+    tables = []
+    for extra in (["--sample-actions"], ["--sample-actions"], []):
+        assert main([*argv, *extra]) == 0
+        tables.append(json.loads(capsys.readouterr().out.strip().splitlines()[-1]))
+    assert tables[0] == tables[1]
+    assert tables[0]["shipped"]["mean_return"] != tables[2]["shipped"]["mean_return"]
+    assert tables[0]["scripted"] == tables[2]["scripted"]
+    assert tables[0]["random"] == tables[2]["random"]
 
 
 def test_vector_env_training_is_reproducible_and_writes_the_rungs(tmp_path):
@@ -186,6 +235,10 @@ def test_fine_tuning_starts_from_the_pretrained_weights_with_the_recipes_argumen
     pre = dataclasses.replace(SHIPPED_CONFIG, total_timesteps=256, n_envs=8,
                               checkpoint_every=256, hyperparams=small)
     source = train(pre, str(tmp_path / "pre"), progress=False)
+    stale = load_policy(source)          # episode buffers as a longer pretraining leaves them
+    stale.ep_success_buffer.extend([True] * 5)
+    stale.ep_info_buffer.extend([{"r": 12.0, "l": 50, "t": 1.0}] * 5)
+    stale.save(source)
     tune = dataclasses.replace(pre, env_kwargs={"model": "decoupled"}, n_envs=2,
                                total_timesteps=32, vector_env=True, fine_tune_from=source,
                                hyperparams={**small, "n_steps": 16, "batch_size": 32,
@@ -195,6 +248,8 @@ def test_fine_tuning_starts_from_the_pretrained_weights_with_the_recipes_argumen
                for m in (load_policy(source), tuned)]
     assert np.array_equal(weights[0], weights[1])
     assert tuned.n_steps == 16 and tuned.num_timesteps == 32
+    # no decoupled episode ends in 16 steps: the log holds none, not the pretraining's
+    assert len(tuned.ep_success_buffer) == 0 and len(tuned.ep_info_buffer) == 0
     written = json.loads((tmp_path / "tune" / "config.json").read_text())
     assert written["rungs"] == ["phase", "decoupled"]
     with pytest.raises(ValueError, match="fine_tune_from: no trained model.zip"):
@@ -204,6 +259,26 @@ def test_fine_tuning_starts_from_the_pretrained_weights_with_the_recipes_argumen
                                          "flagella_gym/Chemotaxis-v0"):
         train(dataclasses.replace(tune, env_id="flagella_gym/Swim-v0"),
               str(tmp_path / "y"), progress=False)
+
+
+def test_single_training_envs_report_success_when_an_episode_ends():
+    """SubprocVecEnv and Dask workers train on single envs: they report ``is_success``
+    (terminated) when an episode ends, as the array env does, so SB3's
+    ``rollout/success_rate`` is this run's and not empty."""
+    import dataclasses
+
+    from flagella_gym.agents.training import SHIPPED_CONFIG, _env_factory
+    config = dataclasses.replace(SHIPPED_CONFIG, env_kwargs={
+        **SHIPPED_CONFIG.env_kwargs, "model": "phase", "max_time": 6.0}, vector_env=False)
+    env = _env_factory(config, 0)()
+    env.reset(seed=3)
+    infos = []
+    for _ in range(3):               # 2 τ decisions: the 6 τ episode ends on the third
+        *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+        infos.append((terminated, truncated, info))
+    assert [("is_success" in i) for *_, i in infos] == [False, False, True]
+    terminated, truncated, info = infos[-1]
+    assert truncated and not terminated and info["is_success"] is False
 
 
 def test_shipped_policy_was_trained_from_scratch_and_reaches_the_source_on_phase():

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from flagella_gym.agents.ranking import (compare_rungs, mean_interval, mmrv, srcc,
-                                         wilson_interval)
+from flagella_gym.agents.ranking import (compare_rungs, mean_interval, mmrv,
+                                         recovered_fraction, srcc, wilson_interval)
 
 
 def test_wilson_interval_matches_its_closed_form_and_stays_in_the_unit_interval():
@@ -32,6 +32,24 @@ def test_bootstrap_interval_of_the_mean_covers_the_normal_one():
     assert low == pytest.approx(x.mean() - half, abs=0.01)
     assert high == pytest.approx(x.mean() + half, abs=0.01)
     assert mean_interval(x) == (low, high)     # seeded: the same values, the same interval
+
+
+def test_recovered_fraction_is_the_share_of_the_gap_with_a_bootstrap_interval():
+    """(mean(after) − mean(before)) / (mean(source) − mean(before)): 8 of 40 seeds before,
+    28 after, the source rung always succeeds -> (0.7 − 0.2) / 0.8 = 0.625.  With the
+    source and the before-seeds fixed (all ones, all zeros) the interval is the bootstrap
+    interval of the after-rate, 0.5 ± 1.96·√(0.25/40) for 20 of 40."""
+    before = np.array([1] * 8 + [0] * 32)
+    after = np.array([1] * 8 + [1] * 20 + [0] * 12)
+    share, low, high = recovered_fraction(np.ones(100), before, after)
+    assert share == pytest.approx(0.625, abs=1e-12)
+    assert low < share < high
+    share, low, high = recovered_fraction(np.ones(100), np.zeros(40),
+                                          np.array([1] * 20 + [0] * 20))
+    half = 1.96 * math.sqrt(0.25 / 40)
+    assert share == 0.5 and (low, high) == pytest.approx((0.5 - half, 0.5 + half), abs=0.03)
+    with pytest.raises(ValueError, match="source: .* no gap"):
+        recovered_fraction(np.zeros(10), np.zeros(4), np.ones(4))
 
 
 def test_srcc_is_spearmans_rank_correlation():

@@ -15,8 +15,8 @@ from typing import Any, Callable, Iterable, Sequence
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["EpisodeOutcome", "run_episode", "summarize_outcomes", "format_table",
-           "build_policy", "compare_policies"]
+__all__ = ["EpisodeOutcome", "SampledActions", "run_episode", "summarize_outcomes",
+           "format_table", "build_policy", "compare_policies"]
 
 
 @dataclass(frozen=True)
@@ -83,12 +83,45 @@ def format_table(rows: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+class SampledActions:
+    """A trained SB3 policy that draws its actions from its distribution, as it did in
+    training, instead of playing the distribution's mean (SB3's ``deterministic=True``).
+
+    The two are different controllers when decisions are short against the swimmer's
+    response: a policy trained with Gaussian action noise on 0.5 τ steps can lean on that
+    dither (docs/training.md, "Along the ladder").  Every draw uses a torch generator state of
+    its own, seeded from (``seed``, step number) and restored afterwards, so an episode is a
+    pure function of its seed wherever it runs and torch's global generator is untouched.
+    """
+
+    def __init__(self, model, seed: int):
+        self.model = model
+        self.seed = int(seed)
+        self._step = 0
+
+    def reset(self) -> None:
+        """Start the episode's draws again from step 0."""
+        self._step = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's ``predict`` with ``deterministic`` ignored: the action is always drawn."""
+        import torch
+        draw = np.random.SeedSequence([self.seed, self._step]).generate_state(1)[0]
+        self._step += 1
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(draw))
+            return self.model.predict(observation, state=state, episode_start=episode_start,
+                                      deterministic=False)
+
+
 # -- several policies on the same seeds, in worker processes ---------------------------------
 
 def build_policy(spec: tuple[str, Any], env: gym.Env):
-    """A policy from a picklable spec: ("shipped"|"trained", path), ("scripted", gains dict),
-    ("random", seed), ("constant", values dict) or ("lookup", SpeedLookupController's
-    keyword arguments)."""
+    """A policy from a picklable spec: ("shipped"|"trained", path), ("sampled", (path, seed)):
+    that trained policy drawing its actions (:class:`SampledActions`), ("scripted", gains
+    dict), ("random", seed), ("constant", values dict) or ("lookup", SpeedLookupController's
+    keyword arguments).  :func:`compare_policies` takes ("random", _) and ("sampled", path)
+    and gives them the episode's seed."""
     from .controllers import (ConstantController, CurvatureChemotaxisController,
                               CurvatureGains, RandomController, SpeedLookupController)
     kind, arg = spec
@@ -96,6 +129,10 @@ def build_policy(spec: tuple[str, Any], env: gym.Env):
     if kind in ("shipped", "trained"):
         from .training import load_policy
         return load_policy(arg)
+    if kind == "sampled":
+        from .training import load_policy
+        path, seed = arg
+        return SampledActions(load_policy(path), seed)
     if kind == "scripted":
         return CurvatureChemotaxisController(names, env.unwrapped.control_interval,
                                              CurvatureGains(**(arg or {})))
@@ -105,8 +142,8 @@ def build_policy(spec: tuple[str, Any], env: gym.Env):
         return ConstantController(names, arg)
     if kind == "lookup":
         return SpeedLookupController(names, **arg)
-    raise ValueError(f"policy kind must be shipped, trained, scripted, random, constant or "
-                     f"lookup, got {kind!r}")
+    raise ValueError(f"policy kind must be shipped, trained, sampled, scripted, random, "
+                     f"constant or lookup, got {kind!r}")
 
 
 def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeOutcome]:
@@ -114,8 +151,11 @@ def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeO
     os.environ["OMP_NUM_THREADS"] = "1"
     import flagella_gym  # noqa: F401  (registers the ids in the worker)
     env = gym.make(env_id, **env_kwargs)
-    if spec[0] == "random":  # one generator per episode: results independent of scheduling
+    # one generator per episode: results independent of scheduling
+    if spec[0] == "random":
         spec = ("random", seed)
+    elif spec[0] == "sampled":
+        spec = ("sampled", (spec[1], seed))   # compare_policies' spec: ("sampled", path)
     try:
         return name, run_episode(env, build_policy(spec, env), seed)
     finally:

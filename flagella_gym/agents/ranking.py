@@ -24,8 +24,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["wilson_interval", "mean_interval", "paired_difference", "srcc", "mmrv",
-           "compare_rungs"]
+__all__ = ["wilson_interval", "mean_interval", "paired_difference", "recovered_fraction",
+           "srcc", "mmrv", "compare_rungs"]
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -60,6 +60,40 @@ def paired_difference(a: Sequence[float], b: Sequence[float], resamples: int = 1
     d = np.asarray(b, float) - np.asarray(a, float)
     low, high = mean_interval(d, resamples, seed)
     return float(d.mean()), low, high
+
+
+def recovered_fraction(source: Sequence[float], before: Sequence[float],
+                       after: Sequence[float], resamples: int = 10_000,
+                       seed: int = 0) -> tuple[float, float, float]:
+    """The share of a transfer gap that fine-tuning recovers, and its 95 % bootstrap interval.
+
+    ``source`` (m,): the pretrained policy's outcomes on the rung it was trained on;
+    ``before`` (n,) and ``after`` (n,): the pretrained and the fine-tuned policy on the target
+    rung, paired by seed.  The share is (mean(after) − mean(before)) / (mean(source) −
+    mean(before)): 1 when fine-tuning brings the target rung up to the source rung's level.
+    The source episodes and the target's seed pairs are resampled independently (each from
+    its own seeded generator); resamples whose gap is not positive are dropped.
+    """
+    src = np.asarray(source, float)
+    pre, post = np.asarray(before, float), np.asarray(after, float)
+    if pre.shape != post.shape or pre.ndim != 1 or pre.size < 1 or src.ndim != 1 \
+            or src.size < 1:
+        raise ValueError("source must be a non-empty 1-d sequence and before, after paired "
+                         f"1-d sequences of one length, got shapes {src.shape}, {pre.shape}, "
+                         f"{post.shape}")
+    gap = src.mean() - pre.mean()
+    if gap <= 0:
+        raise ValueError(f"source: the pretrained policy does no better on its own rung "
+                         f"({src.mean():.3f}) than on the target ({pre.mean():.3f}): no gap")
+    rng = np.random.default_rng(seed)
+    s_means = src[rng.integers(0, src.size, (resamples, src.size))].mean(axis=1)
+    pick = rng.integers(0, pre.size, (resamples, pre.size))
+    pre_means, post_means = pre[pick].mean(axis=1), post[pick].mean(axis=1)
+    gaps = s_means - pre_means
+    ok = gaps > 0
+    shares = (post_means[ok] - pre_means[ok]) / gaps[ok]
+    return (float((post.mean() - pre.mean()) / gap), float(np.quantile(shares, 0.025)),
+            float(np.quantile(shares, 0.975)))
 
 
 def srcc(reference: Sequence[float], tested: Sequence[float]) -> float:

@@ -19,6 +19,7 @@ newest checkpoint and trains only the missing steps.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import glob
 import json
@@ -114,10 +115,26 @@ def _env_factory(config: TrainConfig, rank: int) -> Callable:
         import gymnasium as gym
         import flagella_gym  # noqa: F401  (registers the ids in the worker)
         _single_thread()
-        env = gym.make(config.env_id, **config.env_kwargs)
+        env = _with_success(gym.make(config.env_id, **config.env_kwargs))
         env.reset(seed=config.seed + 1000 * rank)
         return env
     return make
+
+
+def _with_success(env):
+    """``env`` reporting ``info["is_success"]`` (terminated: the task was done) when an
+    episode ends, as the phase rung's array env does (:class:`.vec_env.SB3VecEnv`): SB3 logs
+    ``rollout/success_rate`` from it, on SubprocVecEnv and Dask workers too."""
+    import gymnasium as gym
+
+    class SuccessInfo(gym.Wrapper):
+        def step(self, action):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            if terminated or truncated:
+                info = {**info, "is_success": bool(terminated)}
+            return obs, reward, terminated, truncated, info
+
+    return SuccessInfo(env)
 
 
 def _make_venv(config: TrainConfig, client=None):
@@ -209,6 +226,9 @@ def _learn(config: TrainConfig, folder: str, venv, final: str, progress: bool,
         model = cls.load(config.fine_tune_from, env=venv, device="cpu", **arguments)
         model.set_random_seed(config.seed)
         model.num_timesteps = 0
+        # the saved episode buffers are the pretraining rung's: this run's log starts empty
+        model.ep_info_buffer = collections.deque(maxlen=model._stats_window_size)
+        model.ep_success_buffer = collections.deque(maxlen=model._stats_window_size)
         log(f"fine-tuning {config.fine_tune_from}")
     else:
         model = cls(ALGORITHMS[config.algorithm][1], venv, seed=config.seed, device="cpu",
