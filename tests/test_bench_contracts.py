@@ -22,7 +22,7 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
     constant-control figures inside their targets (2 %, R² ≥ 0.98); ``--save`` keeps the
     same report with what it was measured on."""
     report = _json_report(capsys, ["bench", "fidelity", "--json", "--sequences", "1",
-                                   "--duration", "20", "--chemoeh", "0",
+                                   "--duration", "40", "--chemoeh", "0",
                                    "--save", str(tmp_path)])
     saved = json.loads((tmp_path / "fidelity.json").read_text())
     assert saved["bench"] == "fidelity"
@@ -35,6 +35,20 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
     assert report["gamma_r2"] >= 0.98
     assert report["speed_rel_err"] == max(c["speed_rel_err"] for c in report["constant"])
     assert report["path_rel_err"] >= 0.0 and report["heading_err"] >= 0.0
+    # the distribution keys, recomputed from the report's own per-sequence figures
+    paths, headings = report["sequences"]["path_rel_err"], report["sequences"]["heading_err"]
+    assert report["median_path_rel_err"] == pytest.approx(np.median(paths), rel=1e-12)
+    assert report["median_heading_err"] == pytest.approx(np.median(headings), rel=1e-12)
+    assert report["p90_path_rel_err"] == pytest.approx(np.quantile(paths, 0.9), rel=1e-12)
+    assert report["p90_heading_err"] == pytest.approx(np.quantile(headings, 0.9), rel=1e-12)
+    st = report["statistics"]
+    for key, stem in (("path_length_rel_err", "path_length"),
+                      ("net_displacement_rel_err", "displacement"),
+                      ("heading_sd_rel_err", "turn_sd"),
+                      ("rms_turn_rate_rel_err", "rms_turn_rate")):
+        assert report[key] == pytest.approx(st[f"{stem}_phase"] / st[f"{stem}_ref"] - 1,
+                                            rel=1e-9, abs=1e-12), key
+    assert st["path_length_ref"] == pytest.approx(report["sequences"]["path_length_mean"])
 
 
 def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):

@@ -20,8 +20,12 @@ Fidelity (worst case over the cases run, never the mean):
    ``chemoeh_sequences`` seeds with all three axes switched, against chemoEH;
 4. ``long_sequences`` sequences with controls held ``long_hold`` τ (where the rung is valid);
 5. statistics over the sequences, not path by path (what a rung that cannot follow each path
-   can still get right): mean path length and net displacement, and the spread of the heading
-   change over ``window`` τ windows;
+   can still get right): mean path length and net displacement, the spread of the heading
+   change over ``window`` τ windows and the RMS turning rate over each hold, as signed
+   relative errors against the reference's (``path_length_rel_err``,
+   ``net_displacement_rel_err``, ``heading_sd_rel_err``, ``rms_turn_rate_rel_err``), and the
+   median and 90th percentile of the pathwise errors (``median_path_rel_err``,
+   ``median_heading_err``, ``p90_path_rel_err``, ``p90_heading_err``);
 6. the reference's own predictability: the decoupled model on the same sequences started
    ``self_delay`` of a period later, against itself (what worst case a reduced model can hope
    for; 0 skips it);
@@ -110,14 +114,14 @@ _gap = F.path_gap
 
 
 def _statistics(seq: list[dict], hold: float, window: float) -> dict:
-    """Mean path length and net displacement (L) and the sd of the heading change over
-    ``window`` τ windows (rad), for the reference and the phase model, and the sd of their
-    difference (rad)."""
+    """Motion statistics over the sequences, for the reference and the phase model: mean path
+    length and net displacement (L), the sd of the heading change over ``window`` τ windows
+    (rad) and the RMS turning rate over each hold (rad/τ); and the sd of the windows'
+    difference between the two (rad)."""
     n = max(1, round(window / hold))
 
-    def turns(poses: np.ndarray) -> np.ndarray:
-        th = poses[::n, 2]
-        return np.diff(th)
+    def turns(poses: np.ndarray, every: int) -> np.ndarray:
+        return np.diff(poses[::every, 2])
 
     out = {"window": n * hold}
     for name in ("ref", "phase"):
@@ -126,9 +130,32 @@ def _statistics(seq: list[dict], hold: float, window: float) -> dict:
             [np.sum(np.hypot(*np.diff(h, axis=0).T)) for h in heads]))
         out[f"displacement_{name}"] = float(np.mean([np.hypot(*(h[-1] - h[0])) for h in heads]))
         out[f"turn_sd_{name}"] = float(np.std(np.concatenate(
-            [turns(r[name]["poses"]) for r in seq])))
+            [turns(r[name]["poses"], n) for r in seq])))
+        out[f"rms_turn_rate_{name}"] = float(np.sqrt(np.mean(np.concatenate(
+            [turns(r[name]["poses"], 1) / hold for r in seq]) ** 2)))
     out["turn_diff_sd"] = float(np.std(np.concatenate(
-        [turns(r["phase"]["poses"]) - turns(r["ref"]["poses"]) for r in seq])))
+        [turns(r["phase"]["poses"], n) - turns(r["ref"]["poses"], n) for r in seq])))
+    return out
+
+
+#: report key -> statistic: the phase model's motion statistics against the reference's, as
+#: signed relative errors (> 0: the phase model's is larger)
+STATISTIC_KEYS = {"path_length_rel_err": "path_length", "net_displacement_rel_err":
+                  "displacement", "heading_sd_rel_err": "turn_sd",
+                  "rms_turn_rate_rel_err": "rms_turn_rate"}
+
+
+def _distribution_report(seq: list[dict], statistics: dict) -> dict:
+    """The rung's promise in distribution: each statistic's signed relative error against the
+    reference's, and the median and 90th percentile of the pathwise errors."""
+    out = {key: (statistics[f"{stem}_phase"] - statistics[f"{stem}_ref"])
+           / statistics[f"{stem}_ref"] for key, stem in STATISTIC_KEYS.items()}
+    paths = [r["path_rel_err"] for r in seq]
+    headings = [r["heading_err"] for r in seq]
+    out.update(median_path_rel_err=float(np.median(paths)),
+               median_heading_err=float(np.median(headings)),
+               p90_path_rel_err=float(np.quantile(paths, 0.9)),
+               p90_heading_err=float(np.quantile(headings, 0.9)))
     return out
 
 
@@ -172,10 +199,14 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
     }
     report["statistics"] = _statistics(seq, hold, window)
     st = report["statistics"]
+    report.update(_distribution_report(seq, st))
     log(f"  statistics: path length {st['path_length_ref']:.2f} vs {st['path_length_phase']:.2f} L, "
         f"net displacement {st['displacement_ref']:.2f} vs {st['displacement_phase']:.2f} L, "
         f"{st['window']:.0f} τ heading change sd {st['turn_sd_ref']:.2f} vs "
-        f"{st['turn_sd_phase']:.2f} rad (difference sd {st['turn_diff_sd']:.2f})")
+        f"{st['turn_sd_phase']:.2f} rad (difference sd {st['turn_diff_sd']:.2f}), RMS turning "
+        f"rate {st['rms_turn_rate_ref']:.3f} vs {st['rms_turn_rate_phase']:.3f} rad/τ; "
+        f"pathwise median {report['median_path_rel_err']:.3f} of the path, "
+        f"{report['median_heading_err']:.3f} rad")
     if long_sequences:
         long = _sequences(tables, seeds[:long_sequences], long_hold, duration, "decoupled", log)
         report["long_hold"] = {"hold": long_hold, "count": long_sequences,

@@ -54,6 +54,10 @@ def _pct(x: float) -> str:
     return f"{100 * x:.2g} %"
 
 
+def _signed_pct(x: float) -> str:
+    return f"{100 * x:+.2g} %"
+
+
 def _times(x: float) -> str:
     return f"{x:.3g}×"
 
@@ -192,9 +196,26 @@ SECTIONS: dict[str, Section] = {
          Row("end position / path length, mean (random controls)", "path_rel_err_mean", _pct),
          Row("heading, worst error, rad (random controls)", "heading_err", "{:.2f}"),
          Row("heading, mean error, rad (random controls)", "heading_err_mean", "{:.2f}"),
+         Row("end position / path length, median (random controls)", "median_path_rel_err",
+             _pct, "≤ 10 %"),
+         Row("end position / path length, 90th percentile", "p90_path_rel_err", _pct),
+         Row("heading, median error, rad (random controls)", "median_heading_err",
+             "{:.2f}", "≤ 0.2"),
+         Row("heading, 90th percentile, rad", "p90_heading_err", "{:.2f}"),
+         Row("mean path length, signed relative error", "path_length_rel_err", _signed_pct,
+             "within ±5 %"),
+         Row("mean net displacement, signed relative error", "net_displacement_rel_err",
+             _signed_pct, "within ±5 %"),
+         Row("sd of the 20 τ heading change, signed relative error", "heading_sd_rel_err",
+             _signed_pct, "within ±5 %"),
+         Row("RMS turning rate over each hold, signed relative error",
+             "rms_turn_rate_rel_err", _signed_pct, "within ±5 %"),
          Row("decoupled against itself 1 % of a period late: path, worst",
              "self.path_rel_err", _pct),
          Row("decoupled against itself: heading, worst, rad", "self.heading_err", "{:.3f}"),
+         Row("decoupled against itself: path, mean", "self.path_rel_err_mean", _pct),
+         Row("decoupled against itself: heading, mean, rad", "self.heading_err_mean",
+             "{:.3f}"),
          Row("held-out sequences", "sequences.count", "{}"),
          Row("past the decoupling region (chemoEH viscosity table vs chemoEH): speed at "
              "Sp 3, 5, 8, worst relative error", "beyond_decoupling.speed_rel_err", _pct,
