@@ -2,8 +2,9 @@
 # same horizon in τ; n_steps 256): the task variant on which the fast rung's policy does not
 # carry over to the mechanics.  Trained on the phase rung (4 M steps, 3.6 min on one core) it
 # reaches the source in 1.00 of 200 held-out phase-rung episodes and in 0.03 of 30 on the
-# decoupled rung and on chemoEH (docs/training.md, "Along the ladder"); fine-tuning it on the
-# decoupled rung is agents/chemotaxis-short-interval-decoupled-ft.yml.  Its policy ships in
+# decoupled rung and on chemoEH playing its mean action (0.99, 0.00 and 0.03 drawing its
+# actions; docs/training.md, "Along the ladder"); fine-tuning it on the decoupled rung is
+# agents/chemotaxis-short-interval-decoupled-ft.yml.  Its policy ships in
 # flagella_gym/agents/policies/chemotaxis-short-interval-ppo/.
 #
 #   flagella-gym train --config agents/chemotaxis-short-interval-ppo.yml --out runs/short

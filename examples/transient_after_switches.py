@@ -136,6 +136,21 @@ def network(X: np.ndarray, Y: np.ndarray, split: int, epochs: int) -> np.ndarray
         return net(Xt[split:]).numpy()
 
 
+def wobble(tables) -> float:
+    """Half the range (rad) of the head angle's oscillation about its trend over 4 τ of the
+    base cycle: how much heading a phase error costs."""
+    ps = PhaseSwimmers(tables, 1)
+    ps.reset(np.ones(1, bool), np.zeros(1), np.zeros((1, 3)))
+    base = F.physical(tables, np.zeros((1, 3)))
+    t = np.arange(400) * 0.01
+    theta = np.empty(t.size)
+    for k in range(t.size):
+        ps.step(base, 0.01)
+        theta[k] = ps.pose[0, 2]
+    rest = theta - np.polyval(np.polyfit(t, theta, 1), t)
+    return float(rest.max() - rest.min()) / 2
+
+
 def phase_loss(runs: list[dict], estimates: list[tuple], train: int) -> None:
     """Parts 1 and 2 of the module docstring."""
     diff = np.array([wrap(ref - ph) for ref, ph, _ in estimates])
@@ -291,6 +306,7 @@ def main() -> None:
         model.phase[:], model.effective[:] = run["ph_phase"], run["ph_eff"]
         ph, _ = estimate(model.fields(np.arange(tables.spec.points))["gamma"], a)
         estimates.append((ref, ph, bend))
+    print(f"the head angle wobbles by ±{wobble(tables):.2f} rad with the beat (base cycle)")
     phase_loss(runs, estimates, train)
     kick_response(runs, train, tables.spec.params.head_major)
 
