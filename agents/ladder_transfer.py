@@ -28,11 +28,20 @@ import numpy as np
 from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
 from flagella_gym.agents.ranking import paired_difference, recovered_fraction, wilson_interval
 from flagella_gym.agents.training import policy_config
+from flagella_gym.strict_json import strict
 
 PRETRAINED = "flagella_gym/agents/policies/chemotaxis-short-interval-ppo/model.zip"
 FINE_TUNED = "flagella_gym/agents/policies/chemotaxis-short-interval-decoupled-ft/model.zip"
 #: how a trained policy acts: the mean action, or drawn from its distribution
 MODES = {"mean": "trained", "sampled": "sampled"}
+
+
+def _run_config(path: str):
+    """The TrainConfig of the run a model.zip (or one of its checkpoints) comes from."""
+    found = policy_config(path)
+    if found is None and os.path.basename(os.path.dirname(path)) == "checkpoints":
+        found = policy_config(os.path.join(os.path.dirname(os.path.dirname(path)), "model.zip"))
+    return found
 
 
 def _episodes(items: list[str]) -> dict[str, int]:
@@ -60,9 +69,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=10_000, help="first held-out seed")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    config = policy_config(args.pretrained)
-    if config is None or policy_config(args.fine_tuned) is None:
-        raise SystemExit("both policies need the config.json of their run folder beside them")
+    config, tuned = _run_config(args.pretrained), _run_config(args.fine_tuned)
+    if config is None or tuned is None:
+        raise SystemExit("both policies need their run folder's config.json, beside them or "
+                         "one folder up (a run's checkpoints/)")
+    same = {k: v for k, v in tuned.env_kwargs.items() if k != "model"}
+    if {k: v for k, v in config.env_kwargs.items() if k != "model"} != same:
+        raise SystemExit(f"the policies were trained on different tasks: {config.env_kwargs} "
+                         f"and {tuned.env_kwargs}")
     episodes = _episodes(args.episodes)
     if "phase" not in episodes:
         raise SystemExit("--episodes: the phase rung (the pretrained policy's own) sets the gap")
@@ -104,7 +118,7 @@ def main() -> None:
                     rows[rung][f"{key}gap_recovered"] = str(err)
         report["modes"][mode] = rows
         _print(mode, rows)
-    print(json.dumps(report))
+    print(json.dumps(strict(report)))
 
 
 def _print(mode: str, rows: dict) -> None:

@@ -28,7 +28,7 @@ import os
 
 import numpy as np
 
-from flagella_gym.bench.fidelity import _start
+from flagella_gym.bench.fidelity import sequence_start
 from flagella_gym.phase import PhaseSwimmers, default_tables
 from flagella_gym.phase import fidelity_cases as F
 from flagella_gym.simulation.driver import Simulation
@@ -47,7 +47,7 @@ def record(tables, seed: int, cache: str) -> dict:
         return dict(np.load(path))
     spec = tables.spec
     ctrl = F.random_controls(seed, round(DURATION / HOLD), (True, True, False))
-    snap, heading = _start(seed)
+    snap, heading = sequence_start(seed)
     cycle = limit_cycle("decoupled", spec.params, spec.options(), settle=spec.settle)
     sim = Simulation.restore(place(cycle.snapshots[snap], 0.0, 0.0, heading))
     t0 = sim.t

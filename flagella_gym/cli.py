@@ -347,6 +347,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                                workers=args.workers, progress=not args.json,
                                scheduler=args.scheduler)
     table = {name: summarize_outcomes(out) for name, out in results.items()}
+    table["shipped"]["actions"] = "sampled" if args.sample_actions else "mean"
     if not args.json:
         print(f"{config.env_id} {env_kwargs}, {args.episodes} episodes from seed {args.seed}"
               + (", the policy's actions drawn from its distribution" if args.sample_actions

@@ -195,6 +195,8 @@ def test_evaluate_sample_actions_draws_the_policys_actions_reproducibly(capsys):
         assert main([*argv, *extra]) == 0
         tables.append(json.loads(capsys.readouterr().out.strip().splitlines()[-1]))
     assert tables[0] == tables[1]
+    assert tables[0]["shipped"]["actions"] == "sampled"
+    assert tables[2]["shipped"]["actions"] == "mean"
     assert tables[0]["shipped"]["mean_return"] != tables[2]["shipped"]["mean_return"]
     assert tables[0]["scripted"] == tables[2]["scripted"]
     assert tables[0]["random"] == tables[2]["random"]
@@ -264,10 +266,11 @@ def test_fine_tuning_starts_from_the_pretrained_weights_with_the_recipes_argumen
 def test_single_training_envs_report_success_when_an_episode_ends():
     """SubprocVecEnv and Dask workers train on single envs: they report ``is_success``
     (terminated) when an episode ends, as the array env does, so SB3's
-    ``rollout/success_rate`` is this run's and not empty."""
+    ``rollout/success_rate`` is this run's and not empty: False on a truncated chemotaxis
+    episode, True on an env that terminates."""
     import dataclasses
 
-    from flagella_gym.agents.training import SHIPPED_CONFIG, _env_factory
+    from flagella_gym.agents.training import SHIPPED_CONFIG, _env_factory, _with_success
     config = dataclasses.replace(SHIPPED_CONFIG, env_kwargs={
         **SHIPPED_CONFIG.env_kwargs, "model": "phase", "max_time": 6.0}, vector_env=False)
     env = _env_factory(config, 0)()
@@ -279,6 +282,22 @@ def test_single_training_envs_report_success_when_an_episode_ends():
     assert [("is_success" in i) for *_, i in infos] == [False, False, True]
     terminated, truncated, info = infos[-1]
     assert truncated and not terminated and info["is_success"] is False
+
+    class Reaches(gym.Env):              # terminates (the task done) on its second step
+        observation_space = action_space = Box(-1.0, 1.0, (1,))
+
+        def reset(self, *, seed=None, options=None):
+            self.steps = 0
+            return np.zeros(1, np.float32), {}
+
+        def step(self, action):
+            self.steps += 1
+            return np.zeros(1, np.float32), 0.0, self.steps == 2, False, {"k": 1}
+    env = _with_success(Reaches())
+    env.reset()
+    assert env.step(np.zeros(1))[-1] == {"k": 1}
+    *_, terminated, truncated, info = env.step(np.zeros(1))
+    assert terminated and info == {"k": 1, "is_success": True}
 
 
 def test_shipped_policy_was_trained_from_scratch_and_reaches_the_source_on_phase():

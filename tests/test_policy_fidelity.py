@@ -50,6 +50,10 @@ def test_recovered_fraction_is_the_share_of_the_gap_with_a_bootstrap_interval():
     assert share == 0.5 and (low, high) == pytest.approx((0.5 - half, 0.5 + half), abs=0.03)
     with pytest.raises(ValueError, match="source: .* no gap"):
         recovered_fraction(np.zeros(10), np.zeros(4), np.ones(4))
+    # resampled as pairs: a fine-tuned policy that does exactly what the pretrained one did
+    # recovers nothing in every resample (pairs resampled apart would spread around 0)
+    same = np.array([0, 1] * 20)
+    assert recovered_fraction(np.ones(100), same, same) == (0.0, 0.0, 0.0)
 
 
 def test_srcc_is_spearmans_rank_correlation():

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Sequence
 
@@ -89,26 +90,36 @@ class SampledActions:
 
     The two are different controllers when decisions are short against the swimmer's
     response: a policy trained with Gaussian action noise on 0.5 τ steps can lean on that
-    dither (docs/training.md, "Along the ladder").  Every draw uses a torch generator state of
-    its own, seeded from (``seed``, step number) and restored afterwards, so an episode is a
-    pure function of its seed wherever it runs and torch's global generator is untouched.
+    dither (docs/training.md, "Along the ladder").  Every draw seeds torch's CPU generator
+    from (``seed``, step number) inside ``torch.random.fork_rng`` under a lock (threads of one
+    worker share that generator), so an episode is a pure function of its seed wherever it
+    runs, and the generator's state is restored afterwards.  One env's observations, one
+    episode per ``reset(seed)``.
     """
+
+    _lock = threading.Lock()
 
     def __init__(self, model, seed: int):
         self.model = model
         self.seed = int(seed)
         self._step = 0
 
-    def reset(self) -> None:
-        """Start the episode's draws again from step 0."""
+    def reset(self, seed: int | None = None) -> None:
+        """Start an episode's draws from step 0 (from ``seed``'s stream, if given)."""
+        if seed is not None:
+            self.seed = int(seed)
         self._step = 0
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         """SB3's ``predict`` with ``deterministic`` ignored: the action is always drawn."""
         import torch
+        shape = self.model.observation_space.shape
+        if shape is not None and np.shape(observation) != shape:
+            raise ValueError(f"observation: SampledActions plays one env, shape {shape}; got "
+                             f"{np.shape(observation)}")
         draw = np.random.SeedSequence([self.seed, self._step]).generate_state(1)[0]
         self._step += 1
-        with torch.random.fork_rng(devices=[]):
+        with self._lock, torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(draw))
             return self.model.predict(observation, state=state, episode_start=episode_start,
                                       deterministic=False)
@@ -155,7 +166,10 @@ def _one_episode(task: tuple[str, tuple, str, dict, int]) -> tuple[str, EpisodeO
     if spec[0] == "random":
         spec = ("random", seed)
     elif spec[0] == "sampled":
-        spec = ("sampled", (spec[1], seed))   # compare_policies' spec: ("sampled", path)
+        if not isinstance(spec[1], str):
+            raise ValueError(f"policies: compare_policies takes ('sampled', path) and seeds it "
+                             f"per episode, got {spec!r}")
+        spec = ("sampled", (spec[1], seed))
     try:
         return name, run_episode(env, build_policy(spec, env), seed)
     finally:

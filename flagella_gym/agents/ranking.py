@@ -71,9 +71,13 @@ def recovered_fraction(source: Sequence[float], before: Sequence[float],
     ``before`` (n,) and ``after`` (n,): the pretrained and the fine-tuned policy on the target
     rung, paired by seed.  The share is (mean(after) − mean(before)) / (mean(source) −
     mean(before)): 1 when fine-tuning brings the target rung up to the source rung's level.
-    The source episodes and the target's seed pairs are resampled independently (each from
-    its own seeded generator); resamples whose gap is not positive are dropped.
+    The target's seed pairs are resampled as pairs; the source episodes independently of
+    them, even where they share seeds (which widens the interval, if anything).  Resamples
+    whose gap is not positive have no share and are dropped; a ValueError if more than 5 %
+    of them are (the gap is not resolved).
     """
+    if not isinstance(resamples, int) or resamples < 1:
+        raise ValueError(f"resamples must be an integer in [1, inf), got {resamples!r}")
     src = np.asarray(source, float)
     pre, post = np.asarray(before, float), np.asarray(after, float)
     if pre.shape != post.shape or pre.ndim != 1 or pre.size < 1 or src.ndim != 1 \
@@ -91,6 +95,9 @@ def recovered_fraction(source: Sequence[float], before: Sequence[float],
     pre_means, post_means = pre[pick].mean(axis=1), post[pick].mean(axis=1)
     gaps = s_means - pre_means
     ok = gaps > 0
+    if ok.mean() < 0.95:
+        raise ValueError(f"source: the gap {gap:.3f} is not resolved: {1 - ok.mean():.0%} of "
+                         f"the resamples have none")
     shares = (post_means[ok] - pre_means[ok]) / gaps[ok]
     return (float((post.mean() - pre.mean()) / gap), float(np.quantile(shares, 0.025)),
             float(np.quantile(shares, 0.975)))

@@ -125,15 +125,7 @@ def _with_success(env):
     """``env`` reporting ``info["is_success"]`` (terminated: the task was done) when an
     episode ends, as the phase rung's array env does (:class:`.vec_env.SB3VecEnv`): SB3 logs
     ``rollout/success_rate`` from it, on SubprocVecEnv and Dask workers too."""
-    import gymnasium as gym
-
-    class SuccessInfo(gym.Wrapper):
-        def step(self, action):
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            if terminated or truncated:
-                info = {**info, "is_success": bool(terminated)}
-            return obs, reward, terminated, truncated, info
-
+    from .success_info import SuccessInfo
     return SuccessInfo(env)
 
 

@@ -54,7 +54,7 @@ from ..phase.table import PhaseTables, load_tables
 from ..simulation.driver import Simulation
 from ..simulation.limit_cycle import limit_cycle
 
-__all__ = ["run_fidelity_bench", "run_phase_speed_bench"]
+__all__ = ["run_fidelity_bench", "run_phase_speed_bench", "sequence_start"]
 
 
 def _tables(table: str | None) -> PhaseTables:
@@ -72,7 +72,7 @@ def _offgrid_controls(tables: PhaseTables) -> list[np.ndarray]:
     return [np.array([a, c, 0.0]) for a, c in points]
 
 
-def _start(seed: int) -> tuple[int, float]:
+def sequence_start(seed: int) -> tuple[int, float]:
     """Snapshot index and head angle of a sequence (drawn as the env's reset would)."""
     rng = np.random.default_rng([seed, 16])
     return int(rng.integers(16)), float(rng.uniform(-np.pi, np.pi))
@@ -101,7 +101,7 @@ def _sequences(tables, seeds, hold, duration, model, log, reference=None,
     out = []
     for i, sd in enumerate(seeds):
         ctrl = F.random_controls(sd, steps, axes)
-        snap, heading = _start(sd)
+        snap, heading = sequence_start(sd)
         r = F.sequence_case(tables, ctrl, hold=hold, snapshot=snap, heading=heading,
                             model=model, reference=None if reference is None else reference[i])
         out.append(r)
@@ -129,12 +129,13 @@ def _statistics(seq: list[dict], hold: float, window: float) -> dict:
         out[f"path_length_{name}"] = float(np.mean(
             [np.sum(np.hypot(*np.diff(h, axis=0).T)) for h in heads]))
         out[f"displacement_{name}"] = float(np.mean([np.hypot(*(h[-1] - h[0])) for h in heads]))
-        out[f"turn_sd_{name}"] = float(np.std(np.concatenate(
-            [turns(r[name]["poses"], n) for r in seq])))
+        windows = np.concatenate([turns(r[name]["poses"], n) for r in seq])
+        out[f"turn_sd_{name}"] = float(np.std(windows)) if windows.size else float("nan")
         out[f"rms_turn_rate_{name}"] = float(np.sqrt(np.mean(np.concatenate(
             [turns(r[name]["poses"], 1) / hold for r in seq]) ** 2)))
-    out["turn_diff_sd"] = float(np.std(np.concatenate(
-        [turns(r["phase"]["poses"], n) - turns(r["ref"]["poses"], n) for r in seq])))
+    diff = np.concatenate([turns(r["phase"]["poses"], n) - turns(r["ref"]["poses"], n)
+                           for r in seq])
+    out["turn_diff_sd"] = float(np.std(diff)) if diff.size else float("nan")
     return out
 
 
@@ -147,9 +148,12 @@ STATISTIC_KEYS = {"path_length_rel_err": "path_length", "net_displacement_rel_er
 
 def _distribution_report(seq: list[dict], statistics: dict) -> dict:
     """The rung's promise in distribution: each statistic's signed relative error against the
-    reference's, and the median and 90th percentile of the pathwise errors."""
-    out = {key: (statistics[f"{stem}_phase"] - statistics[f"{stem}_ref"])
-           / statistics[f"{stem}_ref"] for key, stem in STATISTIC_KEYS.items()}
+    reference's (None where the reference's is 0 or undefined: e.g. one heading window in
+    all, no spread), and the median and 90th percentile of the pathwise errors."""
+    out = {}
+    for key, stem in STATISTIC_KEYS.items():
+        ref, got = statistics[f"{stem}_ref"], statistics[f"{stem}_phase"]
+        out[key] = (got - ref) / ref if np.isfinite(ref) and ref != 0 else None
     paths = [r["path_rel_err"] for r in seq]
     headings = [r["heading_err"] for r in seq]
     out.update(median_path_rel_err=float(np.median(paths)),
@@ -216,7 +220,7 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
         axes = _axes(tables)
         gaps = []
         for sd, r in zip(seeds, seq):
-            snap, heading = _start(sd)
+            snap, heading = sequence_start(sd)
             ctrl = F.random_controls(sd, round(duration / hold), axes)
             gaps.append(F.self_gap(tables, ctrl, r["ref"], delay=self_delay, hold=hold,
                                    snapshot=snap, heading=heading))
@@ -273,7 +277,7 @@ def _beyond_decoupling_report(seeds: list[int], hold: float, duration: float,
     steps = max(1, round(duration / hold))
     seq = []
     for sd in seeds:
-        snap, heading = _start(sd)
+        snap, heading = sequence_start(sd)
         seq.append(F.sequence_case(tables, F.random_controls(sd, steps, (False, False, True)),
                                    hold=hold, snapshot=snap, heading=heading, model="chemoeh"))
     worst_cell = max(cells, key=lambda r: r["speed_rel_err"])

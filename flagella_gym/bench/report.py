@@ -352,6 +352,8 @@ def _evaluation(name: str, data: dict) -> list[str]:
              "| policy | success rate | time to source (τ, successes) | final distance (L) | "
              "mean return | episodes | solver failures |", "|---|---|---|---|---|---|---|"]
     for policy, r in table.items():
+        if r.get("actions") == "sampled":
+            policy = f"{policy} (actions drawn)"
         time = r.get("mean_time")
         time = "–" if time is None or not math.isfinite(time) else f"{time:.0f}"
         lines.append(f"| {policy} | {r['success_rate']:.2f} | {time} | "
