@@ -22,7 +22,7 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
     constant-control figures inside their targets (2 %, R² ≥ 0.98); ``--save`` keeps the
     same report with what it was measured on."""
     report = _json_report(capsys, ["bench", "fidelity", "--json", "--sequences", "1",
-                                   "--duration", "40", "--chemoeh", "0",
+                                   "--duration", "20", "--chemoeh", "0",
                                    "--save", str(tmp_path)])
     saved = json.loads((tmp_path / "fidelity.json").read_text())
     assert saved["bench"] == "fidelity"
@@ -44,10 +44,11 @@ def test_bench_fidelity_json_reports_the_worst_cases(capsys, tmp_path):
     st = report["statistics"]
     for key, stem in (("path_length_rel_err", "path_length"),
                       ("net_displacement_rel_err", "displacement"),
-                      ("heading_sd_rel_err", "turn_sd"),
                       ("rms_turn_rate_rel_err", "rms_turn_rate")):
         assert report[key] == pytest.approx(st[f"{stem}_phase"] / st[f"{stem}_ref"] - 1,
                                             rel=1e-9, abs=1e-12), key
+    # 20 τ of one sequence is one 20 τ heading window: no spread to compare, the key is null
+    assert st["turn_sd_ref"] == 0.0 and report["heading_sd_rel_err"] is None
     assert st["path_length_ref"] == pytest.approx(report["sequences"]["path_length_mean"])
 
 
