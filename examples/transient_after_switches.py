@@ -28,7 +28,7 @@ import os
 
 import numpy as np
 
-from flagella_gym.bench.fidelity import sequence_start
+from flagella_gym.bench.fidelity import distribution_report, motion_statistics, sequence_start
 from flagella_gym.phase import PhaseSwimmers, default_tables
 from flagella_gym.phase import fidelity_cases as F
 from flagella_gym.simulation.driver import Simulation
@@ -37,6 +37,9 @@ from flagella_gym.simulation.limit_cycle import limit_cycle, place
 HOLD, DURATION, DT = 2.0, 100.0, 0.1
 SUB = round(HOLD / DT)          # records per hold
 PHASES = 512                    # phase resolution of the estimate
+#: printed label -> the bench's statistic (bench/fidelity.py: distribution_report)
+LABELS = {"path length": "path_length_rel_err", "net displacement": "net_displacement_rel_err",
+          "20 τ heading sd": "heading_sd_rel_err", "RMS turning rate": "rms_turn_rate_rel_err"}
 
 
 def record(tables, seed: int, cache: str) -> dict:
@@ -242,15 +245,10 @@ def integrate(start: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-def motion(poses: list[np.ndarray], eps: float) -> dict:
-    """The bench's statistics (bench/fidelity.py: _statistics) at the switches."""
-    heads = [F.head_of(p[::SUB], eps) for p in poses]
-    turns = [np.diff(p[::SUB][::10, 2]) for p in poses]
-    rates = [np.diff(p[::SUB][:, 2]) / HOLD for p in poses]
-    return {"path length": np.mean([np.sum(np.hypot(*np.diff(h, axis=0).T)) for h in heads]),
-            "net displacement": np.mean([np.hypot(*(h[-1] - h[0])) for h in heads]),
-            "20 τ heading sd": np.std(np.concatenate(turns)),
-            "RMS turning rate": np.sqrt(np.mean(np.concatenate(rates) ** 2))}
+def at_switches(poses: np.ndarray, eps: float) -> dict:
+    """Poses (T+1, 3) recorded every DT τ as the bench's path at every switch: ``poses`` and
+    ``heads`` (:func:`~flagella_gym.phase.fidelity_cases.mechanistic_path`'s layout)."""
+    return {"poses": poses[::SUB], "heads": F.head_of(poses[::SUB], eps)}
 
 
 def kick_response(runs: list[dict], train: int, eps: float) -> None:
@@ -262,16 +260,17 @@ def kick_response(runs: list[dict], train: int, eps: float) -> None:
                                            [(s, 2 * np.pi / p) for s in (0.2, 0.5) for p in (3, 5, 7)], 2)}
     ref = [r["ref_pose"] for r in runs[train:]]
     plain = [r["ph_pose"] for r in runs[train:]]
-    truth = motion(ref, eps)
 
     def show(name: str, poses: list[np.ndarray]) -> None:
-        got = motion(poses, eps)
-        errs = np.array([F.path_gap({"poses": p[::SUB], "heads": F.head_of(p[::SUB], eps)},
-                                    {"poses": r[::SUB], "heads": F.head_of(r[::SUB], eps)})
-                         for p, r in zip(poses, ref)])
-        stats = ", ".join(f"{k} {100 * (got[k] / truth[k] - 1):+.0f} %" for k in truth)
-        print(f"  {name}: {stats}; median end error {np.median(errs[:, 0]):.3f} of the path, "
-              f"heading {np.median(errs[:, 1]):.2f} rad")
+        seq = []
+        for p, r in zip(poses, ref):
+            case = {"ref": at_switches(r, eps), "phase": at_switches(p, eps)}
+            case["path_rel_err"], case["heading_err"] = F.path_gap(case["phase"], case["ref"])
+            seq.append(case)
+        got = distribution_report(seq, motion_statistics(seq, HOLD, 20.0))
+        stats = ", ".join(f"{label} {100 * got[key]:+.0f} %" for label, key in LABELS.items())
+        print(f"  {name}: {stats}; median end error {got['median_path_rel_err']:.3f} of the "
+              f"path, heading {got['median_heading_err']:.2f} rad")
 
     print(f"held-out sequences: {len(ref)}; against the decoupled model")
     show("phase model", plain)

@@ -270,7 +270,8 @@ def test_single_training_envs_report_success_when_an_episode_ends():
     episode, True on an env that terminates."""
     import dataclasses
 
-    from flagella_gym.agents.training import SHIPPED_CONFIG, _env_factory, _with_success
+    from flagella_gym.agents.success_info import SuccessInfo
+    from flagella_gym.agents.training import SHIPPED_CONFIG, _env_factory
     config = dataclasses.replace(SHIPPED_CONFIG, env_kwargs={
         **SHIPPED_CONFIG.env_kwargs, "model": "phase", "max_time": 6.0}, vector_env=False)
     env = _env_factory(config, 0)()
@@ -293,7 +294,7 @@ def test_single_training_envs_report_success_when_an_episode_ends():
         def step(self, action):
             self.steps += 1
             return np.zeros(1, np.float32), 0.0, self.steps == 2, False, {"k": 1}
-    env = _with_success(Reaches())
+    env = SuccessInfo(Reaches())
     env.reset()
     assert env.step(np.zeros(1))[-1] == {"k": 1}
     *_, terminated, truncated, info = env.step(np.zeros(1))

@@ -56,7 +56,7 @@ def test_motion_statistics_of_one_window_report_no_relative_error():
     """A run with one heading window in all has no spread to compare: the relative error is
     None (the page prints –), never a ZeroDivisionError or a NaN; the others are computed.
     Poses by hand: 2 τ holds over 20 τ (one 20 τ window), straight paths of 1 and 0.8 L."""
-    from flagella_gym.bench.fidelity import _distribution_report, _statistics
+    from flagella_gym.bench.fidelity import distribution_report, motion_statistics
 
     def path(length: float, turn: float) -> dict:
         poses = np.zeros((11, 3))
@@ -65,9 +65,9 @@ def test_motion_statistics_of_one_window_report_no_relative_error():
         return {"poses": poses, "heads": poses[:, :2]}
     seq = [{"ref": path(1.0, 0.5), "phase": path(0.8, 0.25), "path_rel_err": 0.1,
             "heading_err": 0.25}]
-    st = _statistics(seq, hold=2.0, window=20.0)
+    st = motion_statistics(seq, hold=2.0, window=20.0)
     assert st["turn_sd_ref"] == 0.0                      # one window: no spread
-    out = _distribution_report(seq, st)
+    out = distribution_report(seq, st)
     assert out["heading_sd_rel_err"] is None
     assert out["path_length_rel_err"] == pytest.approx(-0.2)
     assert out["net_displacement_rel_err"] == pytest.approx(-0.2)

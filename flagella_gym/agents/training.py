@@ -114,19 +114,13 @@ def _env_factory(config: TrainConfig, rank: int) -> Callable:
     def make():
         import gymnasium as gym
         import flagella_gym  # noqa: F401  (registers the ids in the worker)
+        from .success_info import SuccessInfo
         _single_thread()
-        env = _with_success(gym.make(config.env_id, **config.env_kwargs))
+        # is_success at episode ends, as the array env's SB3VecEnv reports it
+        env = SuccessInfo(gym.make(config.env_id, **config.env_kwargs))
         env.reset(seed=config.seed + 1000 * rank)
         return env
     return make
-
-
-def _with_success(env):
-    """``env`` reporting ``info["is_success"]`` (terminated: the task was done) when an
-    episode ends, as the phase rung's array env does (:class:`.vec_env.SB3VecEnv`): SB3 logs
-    ``rollout/success_rate`` from it, on SubprocVecEnv and Dask workers too."""
-    from .success_info import SuccessInfo
-    return SuccessInfo(env)
 
 
 def _make_venv(config: TrainConfig, client=None):

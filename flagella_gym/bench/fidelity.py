@@ -54,7 +54,8 @@ from ..phase.table import PhaseTables, load_tables
 from ..simulation.driver import Simulation
 from ..simulation.limit_cycle import limit_cycle
 
-__all__ = ["run_fidelity_bench", "run_phase_speed_bench", "sequence_start"]
+__all__ = ["run_fidelity_bench", "run_phase_speed_bench", "sequence_start",
+           "motion_statistics", "distribution_report"]
 
 
 def _tables(table: str | None) -> PhaseTables:
@@ -113,29 +114,33 @@ def _sequences(tables, seeds, hold, duration, model, log, reference=None,
 _gap = F.path_gap
 
 
-def _statistics(seq: list[dict], hold: float, window: float) -> dict:
-    """Motion statistics over the sequences, for the reference and the phase model: mean path
-    length and net displacement (L), the sd of the heading change over ``window`` τ windows
-    (rad) and the RMS turning rate over each hold (rad/τ); and the sd of the windows'
-    difference between the two (rad)."""
+def motion_statistics(seq: list[dict], hold: float, window: float) -> dict:
+    """Motion statistics over the sequences ``seq`` (:func:`~..phase.fidelity_cases.sequence_case`
+    results: ``ref`` and ``phase`` poses and heads at every switch), for the reference and the
+    phase model: mean path length and net displacement (L), the sd of the heading change over
+    ``window`` τ windows (rad) and the RMS turning rate over each hold (rad/τ); and the sd of
+    the windows' difference between the two (rad)."""
     n = max(1, round(window / hold))
 
     def turns(poses: np.ndarray, every: int) -> np.ndarray:
         return np.diff(poses[::every, 2])
 
+    def sd(x: np.ndarray) -> float:
+        return float(np.std(x)) if x.size else float("nan")
+
     out = {"window": n * hold}
+    windows = {}
     for name in ("ref", "phase"):
         heads = [r[name]["heads"] for r in seq]
         out[f"path_length_{name}"] = float(np.mean(
             [np.sum(np.hypot(*np.diff(h, axis=0).T)) for h in heads]))
         out[f"displacement_{name}"] = float(np.mean([np.hypot(*(h[-1] - h[0])) for h in heads]))
-        windows = np.concatenate([turns(r[name]["poses"], n) for r in seq])
-        out[f"turn_sd_{name}"] = float(np.std(windows)) if windows.size else float("nan")
+        windows[name] = [turns(r[name]["poses"], n) for r in seq]
+        out[f"turn_sd_{name}"] = sd(np.concatenate(windows[name]))
         out[f"rms_turn_rate_{name}"] = float(np.sqrt(np.mean(np.concatenate(
             [turns(r[name]["poses"], 1) / hold for r in seq]) ** 2)))
-    diff = np.concatenate([turns(r["phase"]["poses"], n) - turns(r["ref"]["poses"], n)
-                           for r in seq])
-    out["turn_diff_sd"] = float(np.std(diff)) if diff.size else float("nan")
+    out["turn_diff_sd"] = sd(np.concatenate(
+        [p - r for p, r in zip(windows["phase"], windows["ref"])]))
     return out
 
 
@@ -146,9 +151,9 @@ STATISTIC_KEYS = {"path_length_rel_err": "path_length", "net_displacement_rel_er
                   "rms_turn_rate_rel_err": "rms_turn_rate"}
 
 
-def _distribution_report(seq: list[dict], statistics: dict) -> dict:
-    """The rung's promise in distribution: each statistic's signed relative error against the
-    reference's (None where the reference's is 0 or undefined: e.g. one heading window in
+def distribution_report(seq: list[dict], statistics: dict) -> dict:
+    """The rung's promise in distribution: each statistic of :func:`motion_statistics`'s as a
+    signed relative error against the reference's (None where the reference's is 0 or undefined: e.g. one heading window in
     all, no spread), and the median and 90th percentile of the pathwise errors."""
     out = {}
     for key, stem in STATISTIC_KEYS.items():
@@ -201,9 +206,9 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
                       "heading_err": [r["heading_err"] for r in seq]},
         "constant": [{k: v for k, v in r.items()} for r in const],
     }
-    report["statistics"] = _statistics(seq, hold, window)
+    report["statistics"] = motion_statistics(seq, hold, window)
     st = report["statistics"]
-    report.update(_distribution_report(seq, st))
+    report.update(distribution_report(seq, st))
     log(f"  statistics: path length {st['path_length_ref']:.2f} vs {st['path_length_phase']:.2f} L, "
         f"net displacement {st['displacement_ref']:.2f} vs {st['displacement_phase']:.2f} L, "
         f"{st['window']:.0f} τ heading change sd {st['turn_sd_ref']:.2f} vs "
