@@ -1,5 +1,6 @@
 """Command line: ``flagella-gym simulate | plot | view | demo | sweep | fit | compare | train |
-evaluate | fidelity-report | bench | phase-tables | wellposedness | parameters``.
+evaluate | fidelity-report | bench | phase-tables | surrogate-build | wellposedness |
+parameters``.
 
 Every command that computes something prints a JSON summary as its last stdout line.
 """
@@ -298,6 +299,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+#: the rungs, fast to faithful, as the commands name them
+RUNG_CHOICES = ("phase", "surrogate", "decoupled", "chemoeh")
+#: the rungs whose vector env steps its swimmers as arrays in one process
+ARRAY_RUNGS = ("phase", "surrogate")
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     import dataclasses
     import time
@@ -309,9 +316,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     env_kwargs = dict(base.env_kwargs)
     if args.model:
         env_kwargs["model"] = args.model
-    # the array vector env is the phase rung's, in this process; a mechanistic rung trains
+    # the array vector env is the fast rungs', in this process; a mechanistic rung trains
     # on SubprocVecEnv workers, and a Dask cluster hosts single envs of any rung
-    vector_env = (base.vector_env and env_kwargs.get("model") == "phase"
+    vector_env = (base.vector_env and env_kwargs.get("model") in ARRAY_RUNGS
                   and args.workers is None and args.scheduler is None)
     changes = {"env_kwargs": env_kwargs, "vector_env": vector_env, **{k: v for k, v in (
         ("total_timesteps", args.timesteps), ("n_envs", args.n_envs), ("seed", args.seed),
@@ -430,13 +437,52 @@ def _cmd_phase_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_surrogate_build(args: argparse.Namespace) -> int:
+    from .surrogate.build import build_surrogate
+    from .surrogate.spec import SurrogateSpec
+    from .surrogate.weights import DEFAULT_WEIGHTS
+    if args.ship:
+        spec, out = SurrogateSpec(), str(DEFAULT_WEIGHTS)   # the shipped one, from its spec
+    elif not args.out:
+        raise ValueError("--out is required (or --ship to build the shipped surrogate)")
+    else:
+        spec = SurrogateSpec(**{name: getattr(args, name) for name in SURROGATE_FLAGS})
+        out = args.out
+    _emit(build_surrogate(spec, args.store, out, scheduler=args.scheduler,
+                          workers=args.workers, log=(lambda *_: None) if args.json else print))
+    return 0
+
+
+#: SurrogateSpec fields the surrogate-build command takes as flags (the rest: the defaults)
+SURROGATE_FLAGS = ("activity_span", "max_curvature", "points", "latent", "width", "sequences",
+                   "validation", "iterations", "seed")
+
+
+def _surrogate_build_args(sb: argparse.ArgumentParser) -> None:
+    from .surrogate.spec import SurrogateSpec
+    d = SurrogateSpec()    # the defaults build the shipped surrogate
+    sb.add_argument("--store", required=True, help="sweep store folder for the decoupled "
+                    "switch data (resumes if present)")
+    sb.add_argument("--out", help="weights file (.npz)")
+    sb.add_argument("--ship", action="store_true", help="build the shipped surrogate from its "
+                    "own spec into the package (the other flags are ignored)")
+    for name in SURROGATE_FLAGS:
+        kind = float if isinstance(getattr(d, name), float) else int
+        sb.add_argument("--" + name.replace("_", "-"), type=kind, default=getattr(d, name))
+    sb.add_argument("--workers", type=int, default=1, help="worker processes for the data")
+    sb.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _add_json(sb, "summary")
+    sb.set_defaults(func=_cmd_surrogate_build)
+
+
 def _cmd_bench_fidelity(args: argparse.Namespace) -> int:
     from .bench.fidelity import run_fidelity_bench
     return _bench_done("fidelity", run_fidelity_bench(
         sequences=args.sequences, hold=args.hold, duration=args.duration,
         chemoeh_sequences=args.chemoeh, seed=args.seed, table=args.table,
         self_delay=args.self_delay, viscosity_sequences=args.viscosity_sequences,
-        viscosity_hold=args.viscosity_hold,
+        viscosity_hold=args.viscosity_hold, surrogate=args.surrogate,
+        surrogate_rung=not args.no_surrogate,
         log=(lambda *_: None) if args.json else print), args)
 
 
@@ -514,8 +560,9 @@ def _phase_tables_args(pt: argparse.ArgumentParser) -> None:
 
 def _add_phase_bench_args(bench_kinds) -> None:
     """``bench fidelity`` and ``bench phase``: the phase rung's benches."""
-    bf = bench_kinds.add_parser("fidelity", help="phase model vs the decoupled (and chemoEH) "
-                                "model: constant controls off the grid, random sequences")
+    bf = bench_kinds.add_parser("fidelity", help="the fast rungs (surrogate, phase) vs the "
+                                "decoupled (and chemoEH) model: constant controls off the "
+                                "grid, random sequences")
     _add_json(bf)
     _add_save(bf)
     bf.add_argument("--sequences", type=int, default=20, help="random control sequences")
@@ -524,6 +571,9 @@ def _add_phase_bench_args(bench_kinds) -> None:
     bf.add_argument("--chemoeh", type=int, default=3, help="sequences also run on chemoEH")
     bf.add_argument("--seed", type=int, default=1000, help="first held-out sequence seed")
     bf.add_argument("--table", help="table file (default: the shipped table)")
+    bf.add_argument("--surrogate", help="surrogate weights file (default: the shipped one)")
+    bf.add_argument("--no-surrogate", action="store_true",
+                    help="leave the surrogate out (the phase rung's figures on top)")
     bf.add_argument("--viscosity-sequences", type=int, default=10,
                     help="random viscosity sequences against chemoEH on the shipped chemoEH "
                     "viscosity table (beyond the decoupling region; 0 skips that section)")
@@ -692,7 +742,7 @@ def _train_args(tr: argparse.ArgumentParser) -> None:
                          "shipped policy's recipe, agents/chemotaxis-ppo.yml; default) or "
                          "'default' (agents/chemotaxis-decoupled-ppo.yml); the options below "
                          "override it")
-    tr.add_argument("--model", choices=("phase", "decoupled", "chemoeh"),
+    tr.add_argument("--model", choices=RUNG_CHOICES,
                     help="swimmer model (the rung trained on)")
     tr.add_argument("--algorithm", choices=("ppo", "sac", "ppo_lstm"),
                     help="ppo_lstm: sb3-contrib's RecurrentPPO (rl-zoo3's name for it)")
@@ -716,7 +766,7 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
     ev.add_argument("--episodes", type=int, default=50)
     ev.add_argument("--seed", type=int, default=10_000, help="first seed (held out: training "
                     "uses seeds below 10000)")
-    ev.add_argument("--model", choices=("phase", "decoupled", "chemoeh"), default="decoupled",
+    ev.add_argument("--model", choices=RUNG_CHOICES, default="decoupled",
                     help="the rung to evaluate on (any: a policy runs unchanged on each)")
     ev.add_argument("--policy", help="a trained model.zip (default: the shipped policy)")
     ev.add_argument("--sample-actions", action="store_true",
@@ -731,7 +781,8 @@ def _evaluate_args(ev: argparse.ArgumentParser) -> None:
 
 def _fidelity_report_args(fr: argparse.ArgumentParser) -> None:
     fr.add_argument("--rungs", default="phase,decoupled",
-                    help="comma-separated rungs to compare, from phase, decoupled, chemoeh "
+                    help="comma-separated rungs to compare, from phase, surrogate, decoupled, "
+                    "chemoeh "
                     "(default phase,decoupled)")
     fr.add_argument("--episodes", type=int, default=30,
                     help="held-out seeds per controller and rung (default 30)")
@@ -777,6 +828,8 @@ COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None]], ...]
     ("demo", "the main job: a recorded, drawn chemotaxis episode", _demo_args),
     ("phase-tables", "build the phase model's limit-cycle tables (Dask, resumable per grid "
      "point)", _phase_tables_args),
+    ("surrogate-build", "train the learned surrogate of the decoupled swimmer on its own "
+     "switch responses (data on Dask, resumable per sequence)", _surrogate_build_args),
     ("wellposedness", "map where the mechanistic models are well posed and affordable over "
      "the env controls (sweep + bang-bang stress)", _wellposedness_args),
 )

@@ -264,6 +264,24 @@ def sampled_plays_the_mean():
     evaluation.SampledActions.predict = predict
 
 
+def surrogate_starts_at_snapshot_zero():
+    from flagella_gym.surrogate import swimmers
+    orig = swimmers.SurrogateSwimmers.reset
+    def reset(self, mask, start, pose, controls=None):
+        return orig(self, mask, np.zeros_like(np.asarray(start)), pose, controls)
+    swimmers.SurrogateSwimmers.reset = reset
+
+
+def surrogate_ignores_asymmetry():
+    from flagella_gym.surrogate import swimmers
+    orig = swimmers.SurrogateSwimmers.normalise
+    def normalise(self, controls):
+        u = orig(self, controls)
+        u[:, 1] = 0.0
+        return u
+    swimmers.SurrogateSwimmers.normalise = normalise
+
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -295,6 +313,8 @@ MUTANTS = {
     "sampled_plays_the_mean": "tests/test_agents.py::test_sampled_actions_are_the_policys_gaussian_draws_seeded_per_episode",
     "recovery_ignores_before": "tests/test_policy_fidelity.py::test_recovered_fraction_is_the_share_of_the_gap_with_a_bootstrap_interval",
     "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
+    "surrogate_starts_at_snapshot_zero": "tests/test_surrogate.py::test_reset_starts_on_the_decoupled_rungs_snapshot_and_pose",
+    "surrogate_ignores_asymmetry": "tests/test_surrogate.py::test_on_a_constant_control_the_surrogate_keeps_the_decoupled_cycle",
 }
 
 

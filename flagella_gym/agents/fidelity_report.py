@@ -48,7 +48,7 @@ REFERENCE_RUNG = "decoupled"
 #: The fast rung against the decoupled swimmer: the promise a training rung must keep.
 TARGETS = {"srcc": 0.9, "mmrv": 0.05, "max_success_gap": 0.10}
 
-RUNG_ORDER = ("phase", "decoupled", "chemoeh")
+RUNG_ORDER = ("phase", "surrogate", "decoupled", "chemoeh")
 
 #: a controller's figures kept per pair of rungs, on the pair's shared seeds
 _PAIRED_KEYS = ("success_rate", "mean_return", "success_ci", "return_ci")

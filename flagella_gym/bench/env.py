@@ -18,6 +18,10 @@ the batched vector env against ``SyncVectorEnv``.
    against step 1's decoupled env, and ``recorder_speed_ratio``: the same vector env's speed
    with a :class:`~flagella_gym.recording.VectorRecorder` on every 64th swimmer over its speed
    without (target ≥ 0.9), timed interleaved.
+3b. The surrogate rung (``model="surrogate"``, the fast rung the README recommends):
+   ``fast_steps_per_s`` and ``fast_vector_steps_per_s`` measured the same way, with
+   ``fast_over_decoupled`` and ``fast_vector_over_decoupled`` against step 1's decoupled env
+   (targets ≥ 30× and ≥ 1000×).
 4. Bang-bang actions on the decoupled env at the default spans and at the widest documented
    ones: ``default_activity_steps_per_s``, ``wide_activity_steps_per_s`` and the solver
    failures of each (targets: a ratio ≥ 1/3, failures ≤ 0.1 %).
@@ -105,23 +109,50 @@ def batched_vs_sync(num_envs: int = 8, steps: int = 20, seed: int = 0, log=print
     return out
 
 
+def _single_env_speed(model: str, steps: int, rng: np.random.Generator, seed: int) -> float:
+    """Steps/s of one env of ``model`` through gym.make under random actions (resets
+    included; the first step, which compiles or loads the kernels, is not timed)."""
+    env = gym.make(ENV_ID, model=model)
+    env.reset(seed=seed)
+    actions = rng.uniform(-1, 1, size=(steps,) + env.action_space.shape)
+    env.step(actions[0])
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def surrogate_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600,
+                   seed: int = 0, log=print) -> dict:
+    """Env steps/s of the surrogate rung (the fast rung: ``fast_*`` keys), one env through
+    gym.make and ``num_envs`` through gym.make_vec, as :func:`phase_rung` measures them."""
+    rng = np.random.default_rng(seed)
+    single = _single_env_speed("surrogate", steps, rng, seed)
+    vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="surrogate")
+    vec.reset(seed=seed)
+    vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    batches = rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
+    start = time.perf_counter()
+    for a in batches:
+        vec.step(a)
+    vector = num_envs * vector_steps / (time.perf_counter() - start)
+    vec.close()
+    log(f"surrogate rung: {single:.0f} env steps/s (one env), {vector:.0f} swimmer-steps/s "
+        f"({num_envs} envs through make_vec)")
+    return {"fast_rung": "surrogate", "fast_steps_per_s": single,
+            "fast_vector_steps_per_s": vector, "fast_vector_envs": num_envs}
+
+
 def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600, seed: int = 0,
                log=print) -> dict:
     """Env steps/s of the phase rung: one env through gym.make, and ``num_envs`` through
     gym.make_vec (the array vector env, :class:`~flagella_gym.envs.phase_vector.PhaseVectorEnv`,
     with next-step autoresets and random actions; the decoupled rung's steps/s of the same run
     is the baseline)."""
-    env = gym.make(ENV_ID, model="phase")
-    env.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1, 1, size=(steps,) + env.action_space.shape)
-    env.step(actions[0])                       # compiles / loads the kernels
-    start = time.perf_counter()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        if terminated or truncated:
-            env.reset()
-    single = steps / (time.perf_counter() - start)
+    single = _single_env_speed("phase", steps, rng, seed)
     vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="phase")
     vec.reset(seed=seed)
     vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
@@ -225,7 +256,11 @@ def run_env_bench(steps: int = 100, seed: int = 0, num_envs: int = 8, vector_ste
     report["vector"] = batched_vs_sync(num_envs, vector_steps, seed, log)
     report["batched_speedup"] = report["vector"]["batched_speedup"]
     report.update(phase_rung(seed=seed, log=log))
+    report.update(surrogate_rung(seed=seed, log=log))
     report.update(activity_spans(steps=steps, seed=seed, log=log))
-    report["phase_over_decoupled"] = (report["phase_steps_per_s"]
-                                      / report["steps_per_s"]["decoupled"])
+    decoupled = report["steps_per_s"]["decoupled"]
+    report["phase_over_decoupled"] = report["phase_steps_per_s"] / decoupled
+    report["phase_vector_over_decoupled"] = report["phase_vector_steps_per_s"] / decoupled
+    report["fast_over_decoupled"] = report["fast_steps_per_s"] / decoupled
+    report["fast_vector_over_decoupled"] = report["fast_vector_steps_per_s"] / decoupled
     return report

@@ -53,6 +53,8 @@ from ..phase.swimmer import PhaseSwimmers
 from ..phase.table import PhaseTables, load_tables
 from ..simulation.driver import Simulation
 from ..simulation.limit_cycle import limit_cycle
+from ..surrogate import fidelity_cases as S
+from ..surrogate.weights import default_weights, load_weights
 
 __all__ = ["run_fidelity_bench", "run_phase_speed_bench", "sequence_start",
            "motion_statistics", "distribution_report"]
@@ -81,6 +83,10 @@ def sequence_start(seed: int) -> tuple[int, float]:
 
 #: controls switched by the sequences against the decoupled model (it does not depend on Sp)
 PLANE = (True, True, False)
+
+#: the rung the report's top-level keys describe: the one the README recommends for the
+#: promise in distribution (docs/surrogate.md)
+FAST_RUNG = "surrogate"
 
 
 def _axes(tables: PhaseTables, use: tuple[bool, bool, bool] = PLANE) -> tuple[bool, ...]:
@@ -168,14 +174,77 @@ def distribution_report(seq: list[dict], statistics: dict) -> dict:
     return out
 
 
+def _rung_report(const: list[dict], seq: list[dict], hold: float, window: float, name: str,
+                 log: Callable[[str], None]) -> dict:
+    """One fast rung's figures against the decoupled model: ``const``, its constant-control
+    cases; ``seq``, its sequence cases (``ref`` the decoupled run, ``phase`` the rung's)."""
+    turning = [r["turn_rate_rel_err"] for r in const if abs(r["turn_rate"]) >= 0.01]
+    out = {
+        "speed_rel_err": max(r["speed_rel_err"] for r in const),
+        "turn_rate_err": max(r["turn_rate_err"] for r in const),
+        "turn_rate_rel_err": max(turning) if turning else None,
+        "gamma_r2": min(r["gamma_r2"] for r in const),
+        "path_rel_err": max(r["path_rel_err"] for r in seq),
+        "heading_err": max(r["heading_err"] for r in seq),
+        "path_rel_err_mean": float(np.mean([r["path_rel_err"] for r in seq])),
+        "heading_err_mean": float(np.mean([r["heading_err"] for r in seq])),
+        "sequences": {"path_rel_err": [r["path_rel_err"] for r in seq],
+                      "heading_err": [r["heading_err"] for r in seq]},
+        "constant": [{k: v for k, v in r.items()} for r in const],
+        "statistics": motion_statistics(seq, hold, window)}
+    st = out["statistics"]
+    out.update(distribution_report(seq, st))
+    log(f"  {name}: statistics: path length {st['path_length_ref']:.2f} vs "
+        f"{st['path_length_phase']:.2f} L, net displacement {st['displacement_ref']:.2f} vs "
+        f"{st['displacement_phase']:.2f} L, {st['window']:.0f} τ heading change sd "
+        f"{st['turn_sd_ref']:.2f} vs {st['turn_sd_phase']:.2f} rad (difference sd "
+        f"{st['turn_diff_sd']:.2f}), RMS turning rate {st['rms_turn_rate_ref']:.3f} vs "
+        f"{st['rms_turn_rate_phase']:.3f} rad/τ; pathwise median "
+        f"{out['median_path_rel_err']:.3f} of the path, {out['median_heading_err']:.3f} rad")
+    return out
+
+
+def _surrogate_rung(weights, tables: PhaseTables, seeds: list[int], seq: list[dict],
+                    hold: float, window: float, log: Callable[[str], None]) -> dict:
+    """The surrogate on the phase rung's cases: the same cell centres and the same sequences
+    (their decoupled runs reused), all sequences as one array of swimmers."""
+    const = []
+    for u in _offgrid_controls(tables):
+        r = S.constant_case(weights, u)
+        const.append(r)
+        log(f"  surrogate constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
+            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
+            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    axes = _axes(tables)
+    steps = seq[0]["ref"]["poses"].shape[0] - 1      # the holds _sequences played
+    controls = np.stack([F.random_controls(sd, steps, axes) for sd in seeds])
+    starts = [sequence_start(sd) for sd in seeds]
+    paths = S.surrogate_paths(weights, controls, hold, np.array([k for k, _ in starts]),
+                              np.array([h for _, h in starts]))
+    cases = []
+    for r, path in zip(seq, paths):
+        gap = F.path_gap(path, r["ref"])
+        cases.append({**{k: r[k] for k in ("path_length", "displacement", "eps", "ref")},
+                      "position_err": gap[0] * r["path_length"], "path_rel_err": gap[0],
+                      "heading_err": gap[1], "phase": path})
+    out = _rung_report(const, cases, hold, window, "surrogate", log)
+    out["weights_key"] = weights.key
+    return out
+
+
 def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float = 100.0,
                        chemoeh_sequences: int = 3, seed: int = 1000, table: str | None = None,
                        long_sequences: int = 5, long_hold: float = 10.0,
                        self_delay: float = 0.01, window: float = 20.0,
                        viscosity_sequences: int = 10, viscosity_hold: float = 4.0,
+                       surrogate: str | None = None, surrogate_rung: bool = True,
                        log: Callable[[str], None] = print) -> dict:
-    """The fidelity report (module docstring); top-level keys are the worst cases against the
-    decoupled model: speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err."""
+    """The fidelity report (module docstring); top-level keys are the fast rung's
+    (``fast_rung``: :data:`FAST_RUNG`, the surrogate) worst cases against the decoupled
+    model -- speed_rel_err, turn_rate_err, gamma_r2, path_rel_err, heading_err -- and its
+    statistics; ``rungs`` holds each fast rung's (phase, surrogate) under the same keys.
+    ``surrogate``: a weights file (default: the shipped one); ``surrogate_rung`` False
+    leaves it out (the phase rung is then the fast one)."""
     tables = _tables(table)
     log(f"phase table {tables.key}: grid {tables.velocity.shape[:3]}, "
         f"{tables.spec.phases} phases")
@@ -186,36 +255,20 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
         log(f"  constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
             f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
             f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
-    turning = [r["turn_rate_rel_err"] for r in const if abs(r["turn_rate"]) >= 0.01]
     seeds = list(range(seed, seed + sequences))
     seq = _sequences(tables, seeds, hold, duration, "decoupled", log)
-    report = {
-        "table_key": tables.key,
-        "speed_rel_err": max(r["speed_rel_err"] for r in const),
-        "turn_rate_err": max(r["turn_rate_err"] for r in const),
-        "turn_rate_rel_err": max(turning) if turning else None,
-        "gamma_r2": min(r["gamma_r2"] for r in const),
-        "path_rel_err": max(r["path_rel_err"] for r in seq),
-        "heading_err": max(r["heading_err"] for r in seq),
-        "path_rel_err_mean": float(np.mean([r["path_rel_err"] for r in seq])),
-        "heading_err_mean": float(np.mean([r["heading_err"] for r in seq])),
-        "sequences": {"count": sequences, "hold": hold, "duration": duration,
-                      "seeds": seeds,
-                      "path_length_mean": float(np.mean([r["path_length"] for r in seq])),
-                      "path_rel_err": [r["path_rel_err"] for r in seq],
-                      "heading_err": [r["heading_err"] for r in seq]},
-        "constant": [{k: v for k, v in r.items()} for r in const],
-    }
-    report["statistics"] = motion_statistics(seq, hold, window)
-    st = report["statistics"]
-    report.update(distribution_report(seq, st))
-    log(f"  statistics: path length {st['path_length_ref']:.2f} vs {st['path_length_phase']:.2f} L, "
-        f"net displacement {st['displacement_ref']:.2f} vs {st['displacement_phase']:.2f} L, "
-        f"{st['window']:.0f} τ heading change sd {st['turn_sd_ref']:.2f} vs "
-        f"{st['turn_sd_phase']:.2f} rad (difference sd {st['turn_diff_sd']:.2f}), RMS turning "
-        f"rate {st['rms_turn_rate_ref']:.3f} vs {st['rms_turn_rate_phase']:.3f} rad/τ; "
-        f"pathwise median {report['median_path_rel_err']:.3f} of the path, "
-        f"{report['median_heading_err']:.3f} rad")
+    rungs = {"phase": _rung_report(const, seq, hold, window, "phase", log)}
+    if surrogate_rung:
+        weights = load_weights(surrogate) if surrogate else default_weights()
+        rungs["surrogate"] = _surrogate_rung(weights, tables, seeds, seq, hold, window, log)
+    fast = FAST_RUNG if FAST_RUNG in rungs else "phase"
+    report = {"table_key": tables.key, "fast_rung": fast, **rungs[fast],
+              "sequences": {"count": sequences, "hold": hold, "duration": duration,
+                            "seeds": seeds,
+                            "path_length_mean": float(np.mean([r["path_length"] for r in seq])),
+                            **rungs[fast]["sequences"]},
+              "rungs": {name: {k: v for k, v in part.items() if k != "constant"}
+                        for name, part in rungs.items()}}
     if long_sequences:
         long = _sequences(tables, seeds[:long_sequences], long_hold, duration, "decoupled", log)
         report["long_hold"] = {"hold": long_hold, "count": long_sequences,

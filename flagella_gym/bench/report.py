@@ -66,6 +66,23 @@ def _count(x: float) -> str:
     return f"{x:,.0f}".replace(",", " ")
 
 
+#: the phase rung's own figures on the fidelity section (label, key under rungs.phase,
+#: format, target)
+_PHASE_FIDELITY_ROWS = (
+    ("mean speed, worst relative error (constant controls)", "speed_rel_err", _pct, "≤ 2 %"),
+    ("turning rate, worst error, rad/τ", "turn_rate_err", "{:.2g}", "≤ 0.002"),
+    ("γ at the sensors, worst R²", "gamma_r2", "{:.4f}", "≥ 0.98"),
+    ("end position / path length, median", "median_path_rel_err", _pct, "≤ 10 %"),
+    ("heading, median error, rad", "median_heading_err", "{:.2f}", "≤ 0.2"),
+    ("mean path length, signed relative error", "path_length_rel_err", _signed_pct,
+     "within ±5 %"),
+    ("mean net displacement, signed relative error", "net_displacement_rel_err", _signed_pct,
+     "within ±5 %"),
+    ("sd of the 20 τ heading change, signed relative error", "heading_sd_rel_err",
+     _signed_pct, "within ±5 %"),
+    ("RMS turning rate over each hold, signed relative error", "rms_turn_rate_rel_err",
+     _signed_pct, "within ±5 %"))
+
 SECTIONS: dict[str, Section] = {
     "rd": Section(
         "RD solver", "RD at the notebook's example (100 τ) against the notebook formulation "
@@ -122,6 +139,16 @@ SECTIONS: dict[str, Section] = {
          Row("phase rung, 1024 envs through make_vec, swimmer-steps per second",
              "phase_vector_steps_per_s", _count, "≥ 200 000"),
          Row("phase rung, one env / decoupled env", "phase_over_decoupled", _times),
+         Row("phase rung, 1024 envs / one decoupled env", "phase_vector_over_decoupled",
+             _times),
+         Row("surrogate rung (the fast rung), one env, steps per second", "fast_steps_per_s",
+             _count),
+         Row("surrogate rung, 1024 envs through make_vec, swimmer-steps per second",
+             "fast_vector_steps_per_s", _count),
+         Row("surrogate rung, one env / decoupled env", "fast_over_decoupled", _times,
+             "≥ 30×"),
+         Row("surrogate rung, 1024 envs / one decoupled env", "fast_vector_over_decoupled",
+             _times, "≥ 1000×"),
          Row("vector recorder on every 64th swimmer, speed ratio", "recorder_speed_ratio",
              "{:.2f}", "≥ 0.9"),
          Row("widest spans / default spans, decoupled steps per second",
@@ -183,11 +210,13 @@ SECTIONS: dict[str, Section] = {
          Row("`simulate`, spread, s", "simulate_spread_s", "{:.2f}"),
          Row("fresh processes per command", "repeats", "{}"))),
     "fidelity": Section(
-        "Phase rung fidelity", "The phase model against the decoupled swimmer: constant "
-        "controls at grid-cell centres (off the table grid), and random 2 τ controls over "
-        "100 τ on held-out seeds; the decoupled swimmer against itself started 1 % of a "
-        "period late (its own predictability).",
-        (Row("mean speed, worst relative error (constant controls)", "speed_rel_err", _pct,
+        "Fast rung fidelity", "The fast rungs against the decoupled swimmer: constant "
+        "controls at grid-cell centres (off the phase table's grid), and random 2 τ controls "
+        "over 100 τ on held-out seeds; the decoupled swimmer against itself started 1 % of a "
+        "period late (its own predictability). The rows without a rung's name are the fast "
+        "rung's (the surrogate, docs/surrogate.md); the phase rung's follow.",
+        (Row("fast rung", "fast_rung", "{}"),
+         Row("mean speed, worst relative error (constant controls)", "speed_rel_err", _pct,
              "≤ 2 %"),
          Row("turning rate, worst error, rad/τ (constant controls)", "turn_rate_err",
              "{:.2g}", "≤ 0.002"),
@@ -210,6 +239,8 @@ SECTIONS: dict[str, Section] = {
              _signed_pct, "within ±5 %"),
          Row("RMS turning rate over each hold, signed relative error",
              "rms_turn_rate_rel_err", _signed_pct, "within ±5 %"),
+         *(Row(f"phase rung: {label}", f"rungs.phase.{key}", fmt, target)
+           for label, key, fmt, target in _PHASE_FIDELITY_ROWS),
          Row("decoupled against itself 1 % of a period late: path, worst",
              "self.path_rel_err", _pct),
          Row("decoupled against itself: heading, worst, rad", "self.heading_err", "{:.3f}"),

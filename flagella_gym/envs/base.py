@@ -100,6 +100,9 @@ class SwimmerEnv(gym.Env):
         self.max_curvature = max_curvature
         self.options = SolverOptions(points=points, integrator=integrator)
         self._rung.prepare(self.base_params, self.options, self._spans(), actions)
+        check_interval = getattr(self._rung, "check_control_interval", None)
+        if check_interval is not None:   # a rung whose steps are of fixed length
+            check_interval(self.control_interval)
         self._check_action_box()
         self._task = self.make_task(1)
         self.render_mode = render_mode

@@ -83,6 +83,10 @@ def _spread(values: dict, idx: np.ndarray, n: int) -> dict:
 class PhaseVectorEnv(VectorEnv):
     """N phase-reduced swimmers of one env id, stepped as arrays (module docstring).
 
+    Another rung whose swimmers are arrays with the same interface (``reset``, ``step``,
+    ``fields``, ``pose``, ``t``) subclasses it, naming its ``model``, its step counter's
+    ``statistics_key`` and its arrays (:meth:`_arrays`).
+
     Args:
         env_id: ``"flagella_gym/Swim-v0"`` or ``"flagella_gym/Chemotaxis-v0"``.
         num_envs: number of swimmers (≥ 1).
@@ -91,16 +95,21 @@ class PhaseVectorEnv(VectorEnv):
         **kwargs: the single env's options; ``model`` must be ``"phase"``.
     """
 
+    #: the rung whose swimmers these are, and the single env's step counter in info["solver"]
+    model = "phase"
+    statistics_key = "phase_steps"
+
     def __init__(self, env_id: str, num_envs: int = 1,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
                  parallel: bool | None = None, **kwargs: Any):
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
-        if kwargs.get("model") != "phase":
-            raise ValueError(f"PhaseVectorEnv needs model='phase', got {kwargs.get('model')!r}")
+        if kwargs.get("model") != self.model:
+            raise ValueError(f"{type(self).__name__} needs model={self.model!r}, got "
+                             f"{kwargs.get('model')!r}")
         if kwargs.get("render_mode") is not None:
-            raise ValueError("render_mode must be None for the phase vector env (record chosen "
-                             "swimmers with flagella_gym.recording.VectorRecorder)")
+            raise ValueError(f"render_mode must be None for the {self.model} vector env "
+                             "(record chosen swimmers with flagella_gym.recording.VectorRecorder)")
         # one single env, never stepped: it checks the options and holds the settings
         self.template = template = gym.make(env_id, **kwargs).unwrapped
         self.num_envs = num_envs
@@ -111,12 +120,9 @@ class PhaseVectorEnv(VectorEnv):
         self.single_observation_space = template.observation_space
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        tables = get_rung("phase").tables(template.base_params, template.options,
-                                          template._spans(), template.action_names)
-        self.swimmers = PhaseSwimmers(tables, num_envs, parallel=(
-            num_envs >= PARALLEL_FROM if parallel is None else bool(parallel)))
+        self.swimmers, self._start_phases = self._arrays(
+            template, num_envs, num_envs >= PARALLEL_FROM if parallel is None else bool(parallel))
         self.task = template.make_task(num_envs)
-        self._start_phases = tables.snapshot_phases(tables.base_index())
         base = template.base_params
         self._base_controls = np.array([base.mu_a, base.sp, base.curvature])
         self._controls = np.tile(self._base_controls, (num_envs, 1))
@@ -125,6 +131,14 @@ class PhaseVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._autoreset = np.zeros(num_envs, bool)
         self._obs = np.zeros((num_envs,) + self.single_observation_space.shape, np.float32)
+
+    def _arrays(self, template, num_envs: int, parallel: bool):
+        """The rung's swimmer arrays for ``num_envs`` swimmers of the single env
+        ``template``, and what their ``reset`` takes for each of the START_PHASES starts."""
+        tables = get_rung("phase").tables(template.base_params, template.options,
+                                          template._spans(), template.action_names)
+        return (PhaseSwimmers(tables, num_envs, parallel=parallel),
+                tables.snapshot_phases(tables.base_index()))
 
     # -- pieces of reset and step, over index arrays of swimmers -----------------------
     def _heads(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -173,7 +187,7 @@ class PhaseVectorEnv(VectorEnv):
         return {"head_position": heads, "heading": headings, "time": self.swimmers.t[idx] - 0.0,
                 "mu_a": c[:, 0], "sp": c[:, 1], "curvature": c[:, 2],
                 "solver_failed": np.zeros(len(idx), bool),
-                "solver": {"phase_steps": self._steps[idx]},
+                "solver": {self.statistics_key: self._steps[idx]},
                 **self.task.info(idx, heads)}
 
     def _reset_infos(self, idx: np.ndarray) -> dict:

@@ -128,16 +128,17 @@ def _one(gamma, gamma_t, theta0, sp4, head_t, head_n, head_rot, eps):  # pragma:
     a = np.zeros((3, 3))
     b = np.zeros(3)
     rx = ry = wx = wy = 0.0          # R(s) and w(s), accumulated by the trapezoid rule
+    cp = sp = 0.0                    # the previous node's tangent (cos, sin), reused
     for i in range(m):
         th = theta0 + gamma[i]
         tx, ty = np.cos(th), np.sin(th)
         nx, ny = -ty, tx
         if i > 0:
-            thp = theta0 + gamma[i - 1]
-            rx += 0.5 * h * (np.cos(thp) + tx)
-            ry += 0.5 * h * (np.sin(thp) + ty)
-            wx += 0.5 * h * (-gamma_t[i - 1] * np.sin(thp) + gamma_t[i] * nx)
-            wy += 0.5 * h * (gamma_t[i - 1] * np.cos(thp) + gamma_t[i] * ny)
+            rx += 0.5 * h * (cp + tx)
+            ry += 0.5 * h * (sp + ty)
+            wx += 0.5 * h * (-gamma_t[i - 1] * sp + gamma_t[i] * nx)
+            wy += 0.5 * h * (gamma_t[i - 1] * cp + gamma_t[i] * ny)
+        cp, sp = tx, ty
         weight = h * (0.5 if i == 0 or i == m - 1 else 1.0)
         # columns: unit U_x, unit U_y, Ω (ẑ × R), then the deformation velocity w
         vx = (1.0, 0.0, -ry, wx)

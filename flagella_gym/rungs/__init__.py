@@ -3,7 +3,9 @@
 * ``"chemoeh"``, ``"decoupled"`` -- the mechanistic rungs (:mod:`.mechanistic`): every
   registered model that swims is one, started from its cached limit cycle;
 * ``"phase"`` -- the phase-reduced swimmer (:mod:`.phase`, the model in
-  :mod:`flagella_gym.phase`).
+  :mod:`flagella_gym.phase`);
+* ``"surrogate"`` -- the learned surrogate of the decoupled swimmer (:mod:`.surrogate`, the
+  model in :mod:`flagella_gym.surrogate`).
 
 Each implements :class:`~.protocol.Rung` and returns :class:`~.protocol.Swimmer` objects; a new
 rung is one module with such a class, registered with :func:`register_rung`.  How far each
@@ -18,8 +20,9 @@ from ..registry import Registry
 from .mechanistic import MechanisticRung
 from .phase import PhaseRung
 from .protocol import START_PHASES, Rung, Swimmer
+from .surrogate import SurrogateRung
 
-__all__ = ["Swimmer", "Rung", "MechanisticRung", "PhaseRung", "register_rung", "get_rung",
+__all__ = ["Swimmer", "Rung", "MechanisticRung", "PhaseRung", "SurrogateRung", "register_rung", "get_rung",
            "rung_names", "START_PHASES"]
 
 _RUNGS: Registry[Rung] = Registry("model", Rung)
@@ -45,3 +48,4 @@ def get_rung(name: str) -> Rung:
 
 
 register_rung(PhaseRung())
+register_rung(SurrogateRung())

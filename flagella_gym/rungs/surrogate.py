@@ -1,0 +1,152 @@
+"""The surrogate rung (``model="surrogate"``): one learned surrogate of the decoupled swimmer
+(:class:`~flagella_gym.surrogate.swimmers.SurrogateSwimmers` with N = 1) behind the
+:class:`~.protocol.Swimmer` protocol; many are stepped as arrays by
+:class:`flagella_gym.envs.surrogate_vector.SurrogateVectorEnv`.
+
+It starts from the decoupled model's own cached snapshots (encoded), so ``reset(seed=s)``
+starts the same beat at the same pose here and on the decoupled rung.  The weights come from
+:func:`~flagella_gym.surrogate.weights.weights_for`: the shipped surrogate serves envs with the
+default swimmer, 51 nodes and spans within the ones it was trained on (activity_span ≤ 1.5,
+max_curvature ≤ 1); any other env is refused with the command that builds one.  The
+viscosity action is taken and ignored, as on the decoupled rung (its beat does not depend on
+Sp), within the decoupled rung's span.  What it promises, measured: docs/surrogate.md and
+docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models.bodies import rigid_to_lab
+from ..parameters import SwimmerParams
+from ..physics.geometry import uniform_centreline
+from ..simulation.options import SolverOptions
+from ..surrogate.spec import SurrogateSpec
+from ..surrogate.swimmers import SurrogateSwimmers
+from ..surrogate.weights import SurrogateWeights, default_weights, load_weights, weights_for
+from .spans import check_spans
+
+__all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot"]
+
+
+@dataclass(frozen=True)
+class SurrogateSnapshot:
+    """A surrogate swimmer's state (picklable): its weights' spec, parameters, state arrays
+    and step count."""
+
+    spec: SurrogateSpec
+    params: SwimmerParams
+    state: dict
+    steps: int
+
+
+class SurrogateSwimmer:
+    """One surrogate swimmer with the env-facing interface of a Simulation."""
+
+    def __init__(self, weights: SurrogateWeights, params: SwimmerParams):
+        self.weights = weights
+        self._model = SurrogateSwimmers(weights, 1)
+        m = weights.spec.points
+        self._s = np.linspace(0.0, 1.0, m)
+        self._nodes = np.arange(m)
+        self.steps = 0
+        self.set_params(params)
+
+    @property
+    def t(self) -> float:
+        return float(self._model.t[0])
+
+    @property
+    def pose(self) -> np.ndarray:
+        return self._model.pose[0].copy()
+
+    def start(self, snapshot: int, pose: np.ndarray) -> None:
+        """On the base cycle's cached snapshot ``snapshot`` (of 16), base pose (x0, y0, θ0)."""
+        self._model.reset(np.ones(1, bool), np.array([snapshot]), pose[None, :])
+
+    def set_params(self, params: SwimmerParams) -> None:
+        """New controls (μa, Sp, C); ValueError naming the control outside the spans."""
+        controls = np.array([[params.mu_a, params.sp, params.curvature]])
+        self._model.normalise(controls)            # checked here, where the action changed
+        self._controls, self.params = controls, params
+
+    def try_advance(self, t: float) -> str:
+        self._model.step(self._controls, np.array([t - self.t]))
+        self.steps += 1
+        return ""
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """γ (head frame), n⁺, n⁻ and the lab centreline x, y (m,) of the current state."""
+        f = {k: v[0] for k, v in self._model.fields(self._nodes).items()}
+        f["x"], f["y"] = uniform_centreline(f["gamma"], self._s[1] - self._s[0])
+        lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
+        return {k: np.asarray(v)[0] for k, v in lab.items()}
+
+    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """γ (head frame), n⁺, n⁻ at nodes ``index`` (K,), each (K,)."""
+        return {k: v[0] for k, v in self._model.fields(index).items()}
+
+    def statistics(self) -> dict:
+        return {"surrogate_steps": self.steps}
+
+    def snapshot(self) -> SurrogateSnapshot:
+        return SurrogateSnapshot(self.weights.spec, self.params, self._model.get_state(),
+                                 self.steps)
+
+    @classmethod
+    def restore(cls, weights: SurrogateWeights,
+                snapshot: SurrogateSnapshot) -> "SurrogateSwimmer":
+        """The swimmer ``snapshot`` was taken of (on ``weights``), continuing identically."""
+        swimmer = cls(weights, snapshot.params)
+        swimmer._model.set_state(snapshot.state)
+        swimmer.steps = snapshot.steps
+        return swimmer
+
+
+class SurrogateRung:
+    """``model="surrogate"``: the learned surrogate of the decoupled swimmer (module
+    docstring)."""
+
+    name = "surrogate"
+    vector_env = "flagella_gym.envs.surrogate_vector:SurrogateVectorEnv"
+
+    def __init__(self, path: str | None = None):
+        self.path = path
+
+    def weights(self, params: SwimmerParams, options: SolverOptions,
+                spans: tuple[float, float, float]) -> SurrogateWeights:
+        """The surrogate for an env at ``params``, ``options`` and ``spans`` (activity_span,
+        viscosity_span, max_curvature); ValueError saying what differs and what to run."""
+        check_spans(*spans, model="decoupled")
+        return weights_for(params, options.points, options.rtol, spans[0], spans[2],
+                           path=self.path)
+
+    def prepare(self, params, options, spans, actions=("activity", "viscosity",
+                                                       "asymmetry")) -> None:
+        self.weights(params, options, spans)
+
+    def check_control_interval(self, control_interval: float) -> None:
+        """ValueError unless ``control_interval`` (τ) is a whole number of the map's steps."""
+        step = self._any_weights().spec.step
+        if abs(control_interval / step - round(control_interval / step)) > 1e-6:
+            raise ValueError(f"control_interval must be a whole multiple of {step:g} τ on "
+                             f"model='surrogate' (the learned map's step), got "
+                             f"{control_interval!r}")
+
+    def _any_weights(self) -> SurrogateWeights:
+        return default_weights() if self.path is None else load_weights(self.path)
+
+    def start(self, params, options, spans, phase: int, heading: float,
+              actions=("activity", "viscosity", "asymmetry")) -> SurrogateSwimmer:
+        swimmer = SurrogateSwimmer(self.weights(params, options, spans), params)
+        swimmer.start(int(phase), np.array([0.0, 0.0, heading]))
+        return swimmer
+
+    def restore(self, snapshot: SurrogateSnapshot) -> SurrogateSwimmer:
+        weights = self._any_weights()
+        if weights.spec.key() != snapshot.spec.key():
+            raise ValueError(f"the snapshot was taken on surrogate {snapshot.spec.key()}, this "
+                             f"rung has {weights.spec.key()}")
+        return SurrogateSwimmer.restore(weights, snapshot)
