@@ -12,7 +12,6 @@ from test_phase_vector_env import CHEMOTAXIS, assert_same
 
 import flagella_gym  # noqa: F401
 from flagella_gym.phase import fidelity_cases as F
-from flagella_gym.physics.rigid_body import body_vector
 from flagella_gym.simulation.driver import Simulation
 from flagella_gym.simulation.limit_cycle import limit_cycle, place
 from flagella_gym.surrogate import fidelity_cases as S
@@ -124,18 +123,18 @@ def test_the_vector_env_is_sync_vector_env_over_single_envs_bit_for_bit(mode):
             assert_same(g, w, name)
         ended += got[2] | got[3]
     assert ended.min() >= 2
-    assert got[4]["solver"]["surrogate_steps"].max() > 0
 
 
 def test_the_parallel_kernel_and_the_batch_do_not_change_a_swimmer():
     """One swimmer alone and the same swimmer among 300 on all numba threads (blocks of 16
-    with others at other controls): the same numbers."""
-    one = SurrogateVectorEnv(ENV, 1, parallel=False, model="surrogate", max_time=5.0)
-    many = SurrogateVectorEnv(ENV, 300, parallel=True, model="surrogate", max_time=5.0)
+    with others at other controls, and rows that drop out of the blocks while their episodes
+    restart, ends at step 6 with max_time 3 τ): the same numbers."""
+    one = SurrogateVectorEnv(ENV, 1, parallel=False, model="surrogate", max_time=3.0)
+    many = SurrogateVectorEnv(ENV, 300, parallel=True, model="surrogate", max_time=3.0)
     many.reset(seed=[7] + list(range(100, 399)))
     one.reset(seed=7)
     rng = np.random.default_rng(5)
-    for _ in range(8):
+    for _ in range(10):
         actions = rng.uniform(-1, 1, many.action_space.shape).astype(np.float32)
         a, b = one.step(actions[:1]), many.step(actions)
         assert np.array_equal(a[0][0], b[0][0]) and a[1][0] == b[1][0]
@@ -217,3 +216,47 @@ def test_switch_data_resumes_and_training_is_reproducible(tmp_path):
     np.testing.assert_array_equal(back.start, w1.start)
     with pytest.raises(StaleSurrogateError, match="another spec"):
         load_weights(path, SurrogateSpec())
+
+
+def test_a_built_surrogate_is_served_and_bad_holds_are_refused(weights, tmp_path):
+    """use_weights(FILE) serves a surrogate built for other spans (here the shipped arrays
+    under a spec with activity_span 2, so the refused env is made); a NaN or off-step hold of
+    an active swimmer is refused, an inactive swimmer's hold is not read."""
+    import dataclasses
+
+    from flagella_gym.rungs.surrogate import use_weights
+    wide = dataclasses.replace(weights, spec=dataclasses.replace(weights.spec,
+                                                                 activity_span=2.0))
+    path = tmp_path / "wide.npz"
+    wide.save(path)
+    try:
+        use_weights(str(path))
+        env = gym.make(ENV, model="surrogate", activity_span=2.0)
+        env.reset(seed=0)
+        env.step(np.array([1.0, 0.0]))
+    finally:
+        use_weights(None)
+    with pytest.raises(ValueError, match="activity_span"):
+        gym.make(ENV, model="surrogate", activity_span=2.0)
+    sw = SurrogateSwimmers(weights, 2)
+    controls = S.physical(weights, np.zeros((2, 2)))
+    for dt in (np.array([np.nan, 0.5]), np.array([0.25, 0.5])):
+        with pytest.raises(ValueError, match="dt must be a whole multiple"):
+            sw.step(controls, dt)
+    sw.step(controls, np.array([np.nan, 0.5]), active=np.array([False, True]))
+    np.testing.assert_array_equal(sw.t, [0.0, 0.5])
+
+
+def test_a_failed_sequence_is_computed_again(tmp_path):
+    """A record that says a sequence failed does not count as done: the next generation
+    computes it (and only it)."""
+    from flagella_gym.surrogate.switch_data import _sequence_id, generate_switch_data
+    from flagella_gym.sweeps.store import SweepStore
+    spec = SurrogateSpec(sequences=2, validation=1, duration=1.0, holds=(0.5,),
+                         rollout=((2, 1.0),))
+    store = str(tmp_path / "store")
+    SweepStore(store).write_record({"run_id": _sequence_id(spec, spec.first_seed),
+                                    "status": "failed", "failure_reason": "killed"})
+    out = generate_switch_data(spec, store, log=lambda *_: None)
+    assert (out["computed"], out["failed"]) == (2, 0)
+    assert generate_switch_data(spec, store, log=lambda *_: None)["computed"] == 0

@@ -1,5 +1,5 @@
-"""``flagella-gym bench fidelity`` and ``bench phase``: the phase model against the model it
-stands for, and its speed.
+"""``flagella-gym bench fidelity`` and ``bench phase``: the fast rungs (the phase model, the
+surrogate) against the model they stand for, and the phase model's speed.
 
 Fidelity (worst case over the cases run, never the mean):
 
@@ -13,7 +13,10 @@ Fidelity (worst case over the cases run, never the mean):
 3. the same for the first ``chemoeh_sequences`` seeds against chemoEH, beside the
    decoupled-vs-chemoEH gap;
    (the decoupled model does not depend on Sp: sequences 2-3 switch activity and asymmetry
-   only, as before the viscosity axis existed)
+   only, as before the viscosity axis existed); 1-2 are played by both fast rungs, the phase
+   model and the surrogate (:mod:`flagella_gym.surrogate.fidelity_cases`), on the same
+   cases, and the top-level keys are :data:`FAST_RUNG`'s; 3, 3b, 4 and 7 are the phase
+   rung's (``chemoeh``, ``viscosity``, ``long_hold``, ``beyond_decoupling``);
 3b. with a viscosity axis (``TableSpec.viscosity_model``): constant controls at cell centres
    (a, c) × v ∈ {-1, -0.5, 0.5, 1} against chemoEH (speed, turning, γ R²), the same cells at
    v = 0 against chemoEH (the decoupled-vs-chemoEH gap the axis carries), and the first
@@ -260,6 +263,13 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
     rungs = {"phase": _rung_report(const, seq, hold, window, "phase", log)}
     if surrogate_rung:
         weights = load_weights(surrogate) if surrogate else default_weights()
+        s, t = weights.spec, tables.spec
+        if (s.activity_span, s.max_curvature, s.params) != (t.activity_span, t.max_curvature,
+                                                            t.params):
+            raise ValueError("surrogate: its spans and swimmer must be the phase table's (the "
+                             "cases are played at the same physical controls), got "
+                             f"{(s.activity_span, s.max_curvature)} against "
+                             f"{(t.activity_span, t.max_curvature)}")
         rungs["surrogate"] = _surrogate_rung(weights, tables, seeds, seq, hold, window, log)
     fast = FAST_RUNG if FAST_RUNG in rungs else "phase"
     report = {"table_key": tables.key, "fast_rung": fast, **rungs[fast],
@@ -267,8 +277,7 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
                             "seeds": seeds,
                             "path_length_mean": float(np.mean([r["path_length"] for r in seq])),
                             **rungs[fast]["sequences"]},
-              "rungs": {name: {k: v for k, v in part.items() if k != "constant"}
-                        for name, part in rungs.items()}}
+              "rungs": rungs}
     if long_sequences:
         long = _sequences(tables, seeds[:long_sequences], long_hold, duration, "decoupled", log)
         report["long_hold"] = {"hold": long_hold, "count": long_sequences,

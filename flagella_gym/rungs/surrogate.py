@@ -7,7 +7,8 @@ It starts from the decoupled model's own cached snapshots (encoded), so ``reset(
 starts the same beat at the same pose here and on the decoupled rung.  The weights come from
 :func:`~flagella_gym.surrogate.weights.weights_for`: the shipped surrogate serves envs with the
 default swimmer, 51 nodes and spans within the ones it was trained on (activity_span ≤ 1.5,
-max_curvature ≤ 1); any other env is refused with the command that builds one.  The
+max_curvature ≤ 1); any other env is refused with the command that builds one, and
+:func:`use_weights` serves a built one.  The
 viscosity action is taken and ignored, as on the decoupled rung (its beat does not depend on
 Sp), within the decoupled rung's span.  What it promises, measured: docs/surrogate.md and
 docs/benchmarks.md.
@@ -25,10 +26,10 @@ from ..physics.geometry import uniform_centreline
 from ..simulation.options import SolverOptions
 from ..surrogate.spec import SurrogateSpec
 from ..surrogate.swimmers import SurrogateSwimmers
-from ..surrogate.weights import SurrogateWeights, default_weights, load_weights, weights_for
+from ..surrogate.weights import SurrogateWeights, default_weights, shared_weights, weights_for
 from .spans import check_spans
 
-__all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot"]
+__all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot", "use_weights"]
 
 
 @dataclass(frozen=True)
@@ -73,8 +74,12 @@ class SurrogateSwimmer:
         self._controls, self.params = controls, params
 
     def try_advance(self, t: float) -> str:
+        """Advance to t; a learned map that left the finite numbers is a failure (the env
+        ends the episode, truncated and flagged), never a NaN handed out."""
         self._model.step(self._controls, np.array([t - self.t]))
         self.steps += 1
+        if not (np.all(np.isfinite(self._model.z)) and np.all(np.isfinite(self._model.pose))):
+            return "the surrogate's state left the finite numbers"
         return ""
 
     def fields(self) -> dict[str, np.ndarray]:
@@ -136,7 +141,7 @@ class SurrogateRung:
                              f"{control_interval!r}")
 
     def _any_weights(self) -> SurrogateWeights:
-        return default_weights() if self.path is None else load_weights(self.path)
+        return default_weights() if self.path is None else shared_weights(self.path)
 
     def start(self, params, options, spans, phase: int, heading: float,
               actions=("activity", "viscosity", "asymmetry")) -> SurrogateSwimmer:
@@ -150,3 +155,13 @@ class SurrogateRung:
             raise ValueError(f"the snapshot was taken on surrogate {snapshot.spec.key()}, this "
                              f"rung has {weights.spec.key()}")
         return SurrogateSwimmer.restore(weights, snapshot)
+
+
+def use_weights(path: str | None) -> None:
+    """Serve ``model="surrogate"`` from the weights in ``path`` (a file from
+    ``flagella-gym surrogate-build --out``; None: the shipped ones) in this process, for the
+    envs made from now on.  The file is read here, so a bad one fails now."""
+    from . import get_rung
+    if path is not None:
+        shared_weights(path)
+    get_rung("surrogate").path = path

@@ -23,7 +23,7 @@ __all__ = ["build_surrogate", "validation_errors"]
 
 def validation_errors(weights: SurrogateWeights, sequences: list[dict]) -> dict:
     """The surrogate against held-back ``sequences`` from their own start states: end error of
-    the head-frame base position over the path length (base positions at every 2 τ), end
+    the lab-frame base position over the path length (base positions at every 2 τ), end
     heading error (rad), and the RMS error of γ (rad) after 5 τ; medians and worst."""
     step = weights.spec.step
     pos, head, gam = [], [], []

@@ -87,7 +87,7 @@ def constant_case(weights: SurrogateWeights, u: np.ndarray, periods: int = 8,
             ref[j - (n - last) - 1] = sim.fields()["gamma"][idx]
             got[j - (n - last) - 1] = swimmers.fields(idx)["gamma"][0]
     eps = spec.params.head_major
-    between = (n - last) * step       # from the first window's mean time to the last's
+    between = (n + 1 - last) * step   # from the first window's mean time to the last's
 
     def rates(p: list[np.ndarray]) -> tuple[float, float]:
         p = np.array(p)

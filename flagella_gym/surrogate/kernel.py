@@ -40,7 +40,7 @@ class Network(NamedTuple):
     z_inv: np.ndarray      # (d,) 1 / z_scale
     step_scale: np.ndarray  # (d,)
     gamma_mean: np.ndarray  # (m,) γ's mean
-    gamma_basis: np.ndarray  # (d, m) γ's rows of the basis, times γ's scale
+    gamma_basis: np.ndarray  # (d, m) the basis' γ columns, times γ's scale
     body: np.ndarray       # (5,) rigid_body.body_vector
     step: float            # τ
 

@@ -99,9 +99,12 @@ class SurrogateSpec:
                              f"{self.holds!r}")
         object.__setattr__(self, "holds", holds)
         stages = tuple((int(k), float(f)) for k, f in self.rollout)
-        if not stages or stages[-1][1] != 1.0 or any(k < 1 for k, _ in stages):
-            raise ValueError(f"rollout must be (steps ≥ 1, fraction) stages ending at fraction "
-                             f"1.0, got {self.rollout!r}")
+        shortest = min(round(max(1, round(self.duration / h)) * h / self.step) for h in holds)
+        if (not stages or stages[-1][1] != 1.0 or any(k < 1 or k >= shortest for k, _ in stages)
+                or any(b[1] <= a[1] for a, b in zip(stages, stages[1:]))):
+            raise ValueError(f"rollout must be (steps in [1, {shortest - 1}], fraction) stages "
+                             f"with rising fractions ending at 1.0 (a rollout fits in the "
+                             f"shortest sequence, {shortest} steps), got {self.rollout!r}")
         object.__setattr__(self, "rollout", stages)
 
     def options(self) -> SolverOptions:

@@ -35,7 +35,6 @@ class SurrogateSwimmers:
             raise ValueError(f"n must be an integer in [1, inf), got {n!r}")
         self.weights, self.n, self.parallel = weights, int(n), bool(parallel)
         spec = weights.spec
-        d = weights.basis.shape[0]
         self.z = np.tile(weights.start[0], (self.n, 1))
         self.pose = np.zeros((self.n, 3))
         self.t = np.zeros(self.n)
@@ -51,7 +50,6 @@ class SurrogateSwimmers:
         self._field_mean = [weights.mean[k::3].copy() for k in range(3)]
         self._field_basis = [np.ascontiguousarray(weights.basis[:, k::3] * weights.scale[k::3])
                              for k in range(3)]
-        self._latent = d
 
     # -- controls --------------------------------------------------------------------------
     def normalise(self, controls: np.ndarray) -> np.ndarray:
@@ -71,16 +69,18 @@ class SurrogateSwimmers:
                                  f"surrogate, got {physical[bad][0]!r}")
         return np.clip(np.stack([a, c], axis=1), -1.0, 1.0)
 
-    def steps_for(self, dt: np.ndarray) -> np.ndarray:
-        """Map steps (N,) int64 for holds dt (N,) τ; ValueError unless whole numbers of them."""
+    def steps_for(self, dt: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """Map steps (N,) int64 for holds dt (N,) τ of the ``active`` swimmers (0 for the
+        others); ValueError unless each active hold is a whole number ≥ 0 of steps."""
         h = self.weights.spec.step
         dt = np.broadcast_to(np.asarray(dt, float), (self.n,))
-        steps = np.rint(dt / h)
-        if np.any(np.abs(dt / h - steps) > _WHOLE) or np.any(steps < 0):
-            bad = dt[np.abs(dt / h - steps) > _WHOLE]
-            raise ValueError(f"dt must be a whole multiple of the surrogate's step {h:g} τ "
-                             f"(control_interval on model='surrogate'), got "
-                             f"{(bad[0] if bad.size else dt.min())!r}")
+        active = np.ones(self.n, bool) if active is None else np.asarray(active, bool)
+        ratio = np.where(active, dt / h, 0.0)
+        steps = np.rint(ratio)
+        bad = ~((np.abs(ratio - steps) <= _WHOLE) & (steps >= 0))   # NaN is bad too
+        if bad.any():
+            raise ValueError(f"dt must be a whole multiple ≥ 0 of the surrogate's step {h:g} τ "
+                             f"(control_interval on model='surrogate'), got {dt[bad][0]!r}")
         return steps.astype(np.int64)
 
     # -- state -----------------------------------------------------------------------------
@@ -99,9 +99,7 @@ class SurrogateSwimmers:
              active: np.ndarray | None = None) -> None:
         """Hold physical ``controls`` (N, 3) for dt τ (scalar or (N,)); only ``active``."""
         u = self.normalise(controls)
-        steps = self.steps_for(dt)
-        if active is not None:
-            steps = np.where(np.asarray(active, bool), steps, 0)
+        steps = self.steps_for(dt, active)
         args = (self.z, self.pose, u, steps, self._net)
         if self.parallel:
             kernel.serial_first(kernel.advance_parallel, kernel.advance, args)

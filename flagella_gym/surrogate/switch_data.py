@@ -31,6 +31,7 @@ def sequence_controls(spec: SurrogateSpec, seed: int) -> tuple[float, int, float
     """A sequence's hold (τ), start snapshot index, head angle (rad) and controls (S, 2)."""
     rng = np.random.default_rng([seed, 77])
     hold = spec.holds[int(rng.integers(len(spec.holds)))]
+    # the env's reset draws: one of the base cycle's 16 cached snapshots and a head angle
     snapshot, heading = int(rng.integers(16)), float(rng.uniform(-np.pi, np.pi))
     steps = max(1, round(spec.duration / hold))
     return hold, snapshot, heading, rng.uniform(-1.0, 1.0, size=(steps, 2))
@@ -69,7 +70,6 @@ def _file(store: SweepStore, run_id: str) -> str:
 
 def _execute(spec_dict: dict, seed: int, store_path: str) -> dict:
     """Dask task: one sequence into the store; its record."""
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     spec = SurrogateSpec.from_dict(spec_dict)
     run_id = _sequence_id(spec, seed)
     record = {"run_id": run_id, "seed": int(seed), "data_key": spec.data_key()}
@@ -90,7 +90,9 @@ def generate_switch_data(spec: SurrogateSpec, store_path: str, *, scheduler: str
     store = SweepStore(store_path)
     store.remove_stale_temporaries()
     seeds = spec.training_seeds() + spec.validation_seeds()
-    done = store.done_ids()
+    ids = {_sequence_id(spec, s): s for s in seeds}
+    # a failed sequence is computed again; a completed one never
+    done = {r["run_id"] for r in store.records() if r.get("status") == "completed"}
     todo = [s for s in seeds if _sequence_id(spec, s) not in done]
     log(f"{len(seeds)} sequences, {len(seeds) - len(todo)} already in {store.path}, "
         f"{len(todo)} to compute")
@@ -102,8 +104,7 @@ def generate_switch_data(spec: SurrogateSpec, store_path: str, *, scheduler: str
                                      key=f"switches-{_sequence_id(spec, s)}") for s in todo]
             for future in as_completed(futures):
                 store.write_record(future.result())
-    failed = [r for r in store.records()
-              if r.get("data_key") == spec.data_key() and r["status"] != "completed"]
+    failed = [r for r in store.records() if r["run_id"] in ids and r["status"] != "completed"]
     return {"sequences": len(seeds), "computed": len(todo), "failed": len(failed),
             "failures": [(r["seed"], r["failure_reason"]) for r in failed][:3],
             "wall_s": time.perf_counter() - start}

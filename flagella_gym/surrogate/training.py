@@ -6,10 +6,12 @@
    variance; the rest is the motor fronts' fine structure, which the shape barely feels).
 2. **Map.** z ← z + s_Δ ⊙ f([z / s_z, a, c]), f a two-hidden-layer SiLU network, s_z and s_Δ
    the spreads of z and of one step's change: one call is one ``step`` τ at a held control.
-3. **Loss.** Mean squared error of z (the scaled state's error inside the basis) along rollouts
-   of k steps from data states, k growing by the spec's ``rollout`` curriculum: one-step
-   fitting alone drifts in phase within a few periods; rollouts of a beat period (64 steps)
-   keep the phase.  Adam, cosine-decayed learning rate, gradient norm clipped at 1.
+3. **Loss.** The squared error of z summed over its components (the scaled state's squared
+   error inside the basis), averaged along rollouts of k steps from data states, k growing by
+   the spec's ``rollout`` curriculum: one-step fitting alone drifts in phase within a few
+   periods; rollouts of about two beat periods (64 steps, 6.4 τ) keep the phase.  Adam with
+   a learning rate decayed from LEARNING_RATE + FINAL_LR to FINAL_LR on a cosine, gradient
+   norm clipped at 1.
 
 Deterministic: the spec's seed fixes the weights' start and every batch, and torch runs on one
 thread, so one spec gives the same weights bit for bit.
@@ -28,7 +30,7 @@ from .weights import SurrogateWeights
 
 __all__ = ["principal_basis", "train_surrogate"]
 
-#: learning rate at the start (cosine decay to FINAL_LR)
+#: the learning rate's cosine part, and the floor it decays to
 LEARNING_RATE = 1e-3
 FINAL_LR = 2e-5
 

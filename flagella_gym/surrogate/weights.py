@@ -14,12 +14,13 @@ import numpy as np
 from ..sweeps.store import atomic_write
 from .spec import FORMAT, StaleSurrogateError, SurrogateSpec
 
-__all__ = ["SurrogateWeights", "load_weights", "default_weights", "weights_for",
+__all__ = ["SurrogateWeights", "load_weights", "shared_weights", "default_weights", "weights_for",
            "DEFAULT_WEIGHTS", "BUILD_HINT"]
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "data" / "bull-sperm.npz"
-BUILD_HINT = ("build one with `flagella-gym surrogate-build --store STORE --out FILE` "
-              "(docs/surrogate.md) for the parameters and spans you need")
+BUILD_HINT = ("build one with `flagella-gym surrogate-build --store STORE --out FILE` for the "
+              "parameters and spans you need and serve it with "
+              "flagella_gym.rungs.surrogate.use_weights(FILE) (docs/surrogate.md)")
 
 #: surrogates already read, by (path, modification time): one object per file
 _LOADED: dict[tuple[str, float], "SurrogateWeights"] = {}
@@ -101,6 +102,11 @@ def _load_shared(path: Path) -> SurrogateWeights:
     return _LOADED[key]
 
 
+def shared_weights(path: str | Path) -> SurrogateWeights:
+    """The surrogate in ``path``, read once per process (and again if the file changes)."""
+    return _load_shared(Path(path))
+
+
 def default_weights() -> SurrogateWeights:
     """The shipped surrogate (bull sperm, the env's default spans)."""
     return _load_shared(DEFAULT_WEIGHTS)
@@ -113,7 +119,7 @@ def weights_for(params, points: int, rtol: float, activity_span: float,
     nodes and tolerance it was trained on, with spans up to its own (it takes physical
     controls, so a narrower span is a part of its range); StaleSurrogateError (a ValueError)
     saying what differs and what to run otherwise."""
-    weights = load_weights(path) if path is not None else default_weights()
+    weights = shared_weights(path) if path is not None else default_weights()
     s = weights.spec
     same = {"params": (params, s.params), "points": (points, s.points), "rtol": (rtol, s.rtol)}
     wider = {"activity_span": (activity_span, s.activity_span),
