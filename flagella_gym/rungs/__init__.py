@@ -20,6 +20,7 @@ from ..registry import Registry
 from .mechanistic import MechanisticRung
 from .phase import PhaseRung
 from .protocol import START_PHASES, Rung, Swimmer
+from . import surrogate as _surrogate
 from .surrogate import SurrogateRung
 
 __all__ = ["Swimmer", "Rung", "MechanisticRung", "PhaseRung", "SurrogateRung", "register_rung", "get_rung",
@@ -48,4 +49,4 @@ def get_rung(name: str) -> Rung:
 
 
 register_rung(PhaseRung())
-register_rung(SurrogateRung())
+register_rung(_surrogate.REGISTERED)

@@ -29,7 +29,8 @@ from ..surrogate.swimmers import SurrogateSwimmers
 from ..surrogate.weights import SurrogateWeights, default_weights, shared_weights, weights_for
 from .spans import check_spans
 
-__all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot", "use_weights"]
+__all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot", "REGISTERED",
+           "use_weights"]
 
 
 @dataclass(frozen=True)
@@ -157,11 +158,14 @@ class SurrogateRung:
         return SurrogateSwimmer.restore(weights, snapshot)
 
 
+#: the rung the registry serves as ``model="surrogate"`` (``rungs/__init__.py`` registers it)
+REGISTERED = SurrogateRung()
+
+
 def use_weights(path: str | None) -> None:
     """Serve ``model="surrogate"`` from the weights in ``path`` (a file from
     ``flagella-gym surrogate-build --out``; None: the shipped ones) in this process, for the
     envs made from now on.  The file is read here, so a bad one fails now."""
-    from . import get_rung
     if path is not None:
         shared_weights(path)
-    get_rung("surrogate").path = path
+    REGISTERED.path = path
