@@ -124,16 +124,23 @@ def _single_env_speed(model: str, steps: int, rng: np.random.Generator, seed: in
     return steps / (time.perf_counter() - start)
 
 
+def _vector_env(model: str, num_envs: int, vector_steps: int, rng: np.random.Generator,
+                seed: int) -> tuple:
+    """``num_envs`` envs of ``model`` through gym.make_vec, reset and stepped once (the
+    kernels compiled or loaded), and ``vector_steps`` batches of random actions for them."""
+    vec = gym.make_vec(ENV_ID, num_envs=num_envs, model=model)
+    vec.reset(seed=seed)
+    vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
+    return vec, rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
+
+
 def surrogate_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600,
                    seed: int = 0, log=print) -> dict:
     """Env steps/s of the surrogate rung (the fast rung: ``fast_*`` keys), one env through
     gym.make and ``num_envs`` through gym.make_vec, as :func:`phase_rung` measures them."""
     rng = np.random.default_rng(seed)
     single = _single_env_speed("surrogate", steps, rng, seed)
-    vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="surrogate")
-    vec.reset(seed=seed)
-    vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
-    batches = rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
+    vec, batches = _vector_env("surrogate", num_envs, vector_steps, rng, seed)
     start = time.perf_counter()
     for a in batches:
         vec.step(a)
@@ -153,10 +160,7 @@ def phase_rung(steps: int = 3000, num_envs: int = 1024, vector_steps: int = 600,
     is the baseline)."""
     rng = np.random.default_rng(seed)
     single = _single_env_speed("phase", steps, rng, seed)
-    vec = gym.make_vec(ENV_ID, num_envs=num_envs, model="phase")
-    vec.reset(seed=seed)
-    vec.step(rng.uniform(-1, 1, size=vec.action_space.shape))
-    batches = rng.uniform(-1, 1, size=(vector_steps,) + vec.action_space.shape)
+    vec, batches = _vector_env("phase", num_envs, vector_steps, rng, seed)
     with tempfile.TemporaryDirectory() as folder:
         recorded = VectorRecorder(gym.make_vec(ENV_ID, num_envs=num_envs, model="phase"),
                                   os.path.join(folder, "bench.rrd"), every=64)

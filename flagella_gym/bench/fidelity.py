@@ -207,17 +207,24 @@ def _rung_report(const: list[dict], seq: list[dict], hold: float, window: float,
     return out
 
 
+def _constant_cases(tables: PhaseTables, case: Callable[[np.ndarray], dict], name: str,
+                    log: Callable[[str], None]) -> list[dict]:
+    """``case(u)`` at every cell centre of :func:`_offgrid_controls`, each logged."""
+    out = []
+    for u in _offgrid_controls(tables):
+        r = case(u)
+        out.append(r)
+        log(f"  {name}constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
+            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
+            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    return out
+
+
 def _surrogate_rung(weights, tables: PhaseTables, seeds: list[int], seq: list[dict],
                     hold: float, window: float, log: Callable[[str], None]) -> dict:
     """The surrogate on the phase rung's cases: the same cell centres and the same sequences
     (their decoupled runs reused), all sequences as one array of swimmers."""
-    const = []
-    for u in _offgrid_controls(tables):
-        r = S.constant_case(weights, u)
-        const.append(r)
-        log(f"  surrogate constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
-            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
-            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    const = _constant_cases(tables, lambda u: S.constant_case(weights, u), "surrogate ", log)
     axes = _axes(tables)
     steps = seq[0]["ref"]["poses"].shape[0] - 1      # the holds _sequences played
     controls = np.stack([F.random_controls(sd, steps, axes) for sd in seeds])
@@ -251,13 +258,7 @@ def run_fidelity_bench(sequences: int = 20, hold: float = 2.0, duration: float =
     tables = _tables(table)
     log(f"phase table {tables.key}: grid {tables.velocity.shape[:3]}, "
         f"{tables.spec.phases} phases")
-    const = []
-    for u in _offgrid_controls(tables):
-        r = F.constant_case(tables, u)
-        const.append(r)
-        log(f"  constant u={np.round(u, 3).tolist()}: speed {r['speed']:.5f} vs "
-            f"{r['speed_phase']:.5f} L/τ, turning {r['turn_rate']:+.5f} vs "
-            f"{r['turn_rate_phase']:+.5f} rad/τ, γ R² {r['gamma_r2']:.5f}")
+    const = _constant_cases(tables, lambda u: F.constant_case(tables, u), "", log)
     seeds = list(range(seed, seed + sequences))
     seq = _sequences(tables, seeds, hold, duration, "decoupled", log)
     rungs = {"phase": _rung_report(const, seq, hold, window, "phase", log)}

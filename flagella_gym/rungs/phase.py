@@ -22,14 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models.bodies import rigid_to_lab
 from ..parameters import SwimmerParams
 from ..phase.cache import tables_for
 from ..phase.table_spec import TableSpec, default_spec, viscosity_spec
 from ..phase.swimmer import PhaseSwimmers
 from ..phase.table import PhaseTables
-from ..physics.geometry import uniform_centreline
 from ..simulation.options import SolverOptions
+from .array_swimmer import ArraySwimmer
 
 __all__ = ["PhaseRung", "PhaseSwimmer", "PhaseSnapshot", "table_spec_for", "ALL_ACTIONS"]
 
@@ -72,24 +71,13 @@ class PhaseSnapshot:
     steps: int
 
 
-class PhaseSwimmer:
+class PhaseSwimmer(ArraySwimmer):
     """One phase-reduced swimmer with the env-facing interface of a Simulation."""
 
     def __init__(self, tables: PhaseTables, params: SwimmerParams):
+        super().__init__(PhaseSwimmers(tables, 1), tables.spec.points)
         self.tables = tables
-        self._model = PhaseSwimmers(tables, 1)
-        self._s = np.linspace(0.0, 1.0, tables.spec.points)
-        self._nodes = np.arange(tables.spec.points)
-        self.steps = 0
         self.set_params(params)
-
-    @property
-    def t(self) -> float:
-        return float(self._model.t[0])
-
-    @property
-    def pose(self) -> np.ndarray:
-        return self._model.pose[0].copy()
 
     def start(self, phase: float, pose: np.ndarray) -> None:
         """On the current control's cycle at phase φ ∈ [0, 1), base pose (x0, y0, θ0)."""
@@ -107,18 +95,6 @@ class PhaseSwimmer:
         self.steps += 1
         return ""
 
-    def fields(self) -> dict[str, np.ndarray]:
-        """γ (head frame), n⁺, n⁻ and the lab centreline x, y (m,) of the current beat."""
-        f = {k: v[0] for k, v in self._model.fields(self._nodes).items()}
-        f["x"], f["y"] = uniform_centreline(f["gamma"], self._s[1] - self._s[0])
-        lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
-        return {k: np.asarray(v)[0] for k, v in lab.items()}
-
-    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
-        """γ (head frame), n⁺, n⁻ at nodes ``index`` (K,), each (K,): the table look-up at
-        those nodes only (node by node the same numbers as :meth:`fields`)."""
-        return {k: v[0] for k, v in self._model.fields(index).items()}
-
     def statistics(self) -> dict:
         return {"phase_steps": self.steps}
 
@@ -129,8 +105,7 @@ class PhaseSwimmer:
     def restore(cls, tables: PhaseTables, snapshot: PhaseSnapshot) -> "PhaseSwimmer":
         """The swimmer ``snapshot`` was taken of (on ``tables``), continuing identically."""
         swimmer = cls(tables, snapshot.params)
-        swimmer._model.set_state(snapshot.state)
-        swimmer.steps = snapshot.steps
+        swimmer._continue_from(snapshot.state, snapshot.steps)
         return swimmer
 
 

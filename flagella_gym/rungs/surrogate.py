@@ -20,13 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models.bodies import rigid_to_lab
 from ..parameters import SwimmerParams
-from ..physics.geometry import uniform_centreline
 from ..simulation.options import SolverOptions
 from ..surrogate.spec import SurrogateSpec
 from ..surrogate.swimmers import SurrogateSwimmers
 from ..surrogate.weights import SurrogateWeights, default_weights, shared_weights, weights_for
+from .array_swimmer import ArraySwimmer
 from .spans import check_spans
 
 __all__ = ["SurrogateRung", "SurrogateSwimmer", "SurrogateSnapshot", "REGISTERED",
@@ -44,25 +43,13 @@ class SurrogateSnapshot:
     steps: int
 
 
-class SurrogateSwimmer:
+class SurrogateSwimmer(ArraySwimmer):
     """One surrogate swimmer with the env-facing interface of a Simulation."""
 
     def __init__(self, weights: SurrogateWeights, params: SwimmerParams):
+        super().__init__(SurrogateSwimmers(weights, 1), weights.spec.points)
         self.weights = weights
-        self._model = SurrogateSwimmers(weights, 1)
-        m = weights.spec.points
-        self._s = np.linspace(0.0, 1.0, m)
-        self._nodes = np.arange(m)
-        self.steps = 0
         self.set_params(params)
-
-    @property
-    def t(self) -> float:
-        return float(self._model.t[0])
-
-    @property
-    def pose(self) -> np.ndarray:
-        return self._model.pose[0].copy()
 
     def start(self, snapshot: int, pose: np.ndarray) -> None:
         """On the base cycle's cached snapshot ``snapshot`` (of 16), base pose (x0, y0, θ0)."""
@@ -71,28 +58,17 @@ class SurrogateSwimmer:
     def set_params(self, params: SwimmerParams) -> None:
         """New controls (μa, Sp, C); ValueError naming the control outside the spans."""
         controls = np.array([[params.mu_a, params.sp, params.curvature]])
-        self._model.normalise(controls)            # checked here, where the action changed
-        self._controls, self.params = controls, params
+        self._normalised = self._model.normalise(controls)   # checked once, used each step
+        self.params = params
 
     def try_advance(self, t: float) -> str:
         """Advance to t; a learned map that left the finite numbers is a failure (the env
         ends the episode, truncated and flagged), never a NaN handed out."""
-        self._model.step(self._controls, np.array([t - self.t]))
+        self._model.step_normalised(self._normalised, np.array([t - self.t]))
         self.steps += 1
         if not (np.all(np.isfinite(self._model.z)) and np.all(np.isfinite(self._model.pose))):
             return "the surrogate's state left the finite numbers"
         return ""
-
-    def fields(self) -> dict[str, np.ndarray]:
-        """γ (head frame), n⁺, n⁻ and the lab centreline x, y (m,) of the current state."""
-        f = {k: v[0] for k, v in self._model.fields(self._nodes).items()}
-        f["x"], f["y"] = uniform_centreline(f["gamma"], self._s[1] - self._s[0])
-        lab = rigid_to_lab({k: v[None] for k, v in f.items()}, self.pose[None, :])
-        return {k: np.asarray(v)[0] for k, v in lab.items()}
-
-    def sensed(self, index: np.ndarray) -> dict[str, np.ndarray]:
-        """γ (head frame), n⁺, n⁻ at nodes ``index`` (K,), each (K,)."""
-        return {k: v[0] for k, v in self._model.fields(index).items()}
 
     def statistics(self) -> dict:
         return {"surrogate_steps": self.steps}
@@ -106,8 +82,7 @@ class SurrogateSwimmer:
                 snapshot: SurrogateSnapshot) -> "SurrogateSwimmer":
         """The swimmer ``snapshot`` was taken of (on ``weights``), continuing identically."""
         swimmer = cls(weights, snapshot.params)
-        swimmer._model.set_state(snapshot.state)
-        swimmer.steps = snapshot.steps
+        swimmer._continue_from(snapshot.state, snapshot.steps)
         return swimmer
 
 

@@ -50,6 +50,7 @@ class SurrogateSwimmers:
         self._field_mean = [weights.mean[k::3].copy() for k in range(3)]
         self._field_basis = [np.ascontiguousarray(weights.basis[:, k::3] * weights.scale[k::3])
                              for k in range(3)]
+        self._decodings: dict[bytes, list[tuple[np.ndarray, np.ndarray]]] = {}
 
     # -- controls --------------------------------------------------------------------------
     def normalise(self, controls: np.ndarray) -> np.ndarray:
@@ -98,7 +99,11 @@ class SurrogateSwimmers:
     def step(self, controls: np.ndarray, dt: float | np.ndarray,
              active: np.ndarray | None = None) -> None:
         """Hold physical ``controls`` (N, 3) for dt τ (scalar or (N,)); only ``active``."""
-        u = self.normalise(controls)
+        self.step_normalised(self.normalise(controls), dt, active)
+
+    def step_normalised(self, u: np.ndarray, dt: float | np.ndarray,
+                        active: np.ndarray | None = None) -> None:
+        """:meth:`step` with controls already normalised (u (N, 2) from :meth:`normalise`)."""
         steps = self.steps_for(dt, active)
         args = (self.z, self.pose, u, steps, self._net)
         if self.parallel:
@@ -118,10 +123,9 @@ class SurrogateSwimmers:
             raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
         rows = np.arange(self.n) if rows is None else np.asarray(rows, np.int64)
         out = {}
-        for name, mean, basis in zip(("gamma", "n_plus", "n_minus"), self._field_mean,
-                                     self._field_basis):
+        for name, (mean, basis) in zip(("gamma", "n_plus", "n_minus"), self._decoding(idx)):
             values = np.empty((rows.size, idx.size))
-            args = (self.z, rows, mean[idx].copy(), np.ascontiguousarray(basis[:, idx]), values)
+            args = (self.z, rows, mean, basis, values)
             if self.parallel:
                 kernel.serial_first(kernel.decode_parallel, kernel.decode, args)
                 kernel.decode_parallel(*args)
@@ -129,6 +133,15 @@ class SurrogateSwimmers:
                 kernel.decode(*args)
             out[name] = values
         return out
+
+    def _decoding(self, idx: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per field, the mean (K,) and basis·scale (d, K) at nodes ``idx``: sliced once per
+        node set (an env reads the same sensors every step)."""
+        key = idx.tobytes()
+        if key not in self._decodings:
+            self._decodings[key] = [(mean[idx].copy(), np.ascontiguousarray(basis[:, idx]))
+                                    for mean, basis in zip(self._field_mean, self._field_basis)]
+        return self._decodings[key]
 
     def get_state(self) -> dict[str, np.ndarray]:
         """Copies of z, pose and t (for snapshots and pickling)."""
