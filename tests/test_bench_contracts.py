@@ -98,6 +98,12 @@ def test_bench_env_json_reports_the_activity_span_and_phase_rung_speeds(capsys):
     assert report["phase_vector_envs"] == 1024
     assert report["phase_over_decoupled"] == (report["phase_steps_per_s"]
                                               / report["steps_per_s"]["decoupled"])
+    # the rung the README recommends for training: the surrogate's fast_* keys
+    assert report["fast_rung"] == "surrogate" and report["fast_vector_envs"] == 1024
+    for key in ("fast_steps_per_s", "fast_vector_steps_per_s"):
+        assert np.isfinite(report[key]) and report[key] > 0, key
+    assert report["fast_vector_over_decoupled"] == (report["fast_vector_steps_per_s"]
+                                                    / report["steps_per_s"]["decoupled"])
 
 
 def test_bench_swimmer_json_reports_medians_of_interleaved_rounds(capsys):

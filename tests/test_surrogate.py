@@ -260,3 +260,33 @@ def test_a_failed_sequence_is_computed_again(tmp_path):
     out = generate_switch_data(spec, store, log=lambda *_: None)
     assert (out["computed"], out["failed"]) == (2, 0)
     assert generate_switch_data(spec, store, log=lambda *_: None)["computed"] == 0
+
+
+def test_evaluate_on_the_surrogate_plays_the_same_episodes_as_the_env(capsys):
+    """`evaluate --model surrogate --episodes 2 --seed 10000 --json`: the shipped policy's row
+    is what its two episodes on gym.make(model="surrogate") give, played here by hand; info
+    and head_state() name the head as on every rung."""
+    import json
+
+    from flagella_gym.agents.training import SHIPPED_POLICY, policy_config
+    from flagella_gym.cli import main
+    from stable_baselines3 import PPO
+    assert main(["evaluate", "--model", "surrogate", "--episodes", "2", "--seed", "10000",
+                 "--json"]) == 0
+    table = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    config = policy_config(SHIPPED_POLICY)
+    policy = PPO.load(SHIPPED_POLICY, device="cpu")
+    env = gym.make(config.env_id, **dict(config.env_kwargs, model="surrogate"))
+    returns = []
+    for seed in (10000, 10001):
+        obs, info = env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            obs, reward, term, trunc, info = env.step(policy.predict(obs, deterministic=True)[0])
+            total, done = total + reward, term or trunc
+        state = env.unwrapped.head_state()
+        np.testing.assert_array_equal(info["head_position"], state["head"])
+        assert info["heading"] == state["heading"]
+        returns.append(total)
+    assert table["shipped"]["episodes"] == 2
+    assert table["shipped"]["mean_return"] == pytest.approx(np.mean(returns), rel=1e-12)
