@@ -141,6 +141,29 @@ def test_the_parallel_kernel_and_the_batch_do_not_change_a_swimmer():
         assert np.array_equal(a[4]["head_position"][0], b[4]["head_position"][0])
 
 
+def test_the_kernels_layers_are_float32_layers_summed_in_input_order():
+    """The network's compiled layer against numpy's float32 arithmetic one input at a time
+    (bit for bit: the unrolled sums keep the order), and its SiLU against float64 (within
+    1.5 float32 ulps of max(|SiLU|, 1), over every float32 scale that matters)."""
+    rng = np.random.default_rng(11)
+    for n_in, n_out in ((26, 160), (160, 24), (5, 7)):
+        x = rng.standard_normal((6, n_in)).astype(np.float32)
+        w = rng.standard_normal((n_in, n_out)).astype(np.float32)
+        b = rng.standard_normal(n_out).astype(np.float32)
+        expected = np.broadcast_to(b, (6, n_out)).copy()
+        for i in range(n_in):
+            expected = expected + w[i] * x[:, i:i + 1]
+        out = np.empty((6, n_out), np.float32)
+        kernel._dense(x, w, b, out)
+        assert np.array_equal(out, expected)
+    v = np.concatenate([np.linspace(-200, 200, 200001), [0.0, 1e-30, -1e-30]]).astype(np.float32)
+    out = v.copy()[None]
+    kernel._silu(out)
+    exact = v.astype(float) / (1.0 + np.exp(-v.astype(float)))
+    unit = np.spacing(np.maximum(np.abs(exact), 1.0).astype(np.float32))
+    assert np.all(np.isfinite(out)) and np.max(np.abs(out[0] - exact) / unit) < 1.5
+
+
 def test_a_snapshot_continues_identically(weights):
     """Pickled mid-episode (the Swimmer's snapshot), the env steps on as the original does."""
     env = gym.make(ENV, model="surrogate").unwrapped

@@ -10,7 +10,8 @@ from flagella_gym.analysis import r_squared
 from flagella_gym.analysis.summary import mode_of
 from flagella_gym.analysis.swimming import force_balance, swimming_measures
 from flagella_gym.parameters import SwimmerParams, preset
-from flagella_gym.physics.rigid_body import rigid_body_velocity, rigid_body_velocity_one
+from flagella_gym.physics.rigid_body import (BALANCE_LANES, _cos_sin, balance_block, body_vector,
+                                             rigid_body_velocity, rigid_body_velocity_one)
 from flagella_gym.physics.stability import activity_for_epsilon
 from flagella_gym.simulation import Simulation, simulate
 
@@ -239,3 +240,35 @@ def test_compiled_rigid_body_velocity_matches_the_vectorised_balance(sp, theta0)
     u, omega = rigid_body_velocity(gamma[None], gamma_t[None], np.array([theta0]), params)
     np.testing.assert_allclose(rigid_body_velocity_one(gamma, gamma_t, theta0, params),
                                [u[0, 0], u[0, 1], omega[0]], rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("sp", [1.0, 3.0])
+def test_the_block_balance_is_the_vectorised_balance_per_swimmer(sp):
+    """The surrogate's balance across 16 swimmers (rearranged sums, tangents by arithmetic)
+    against the numpy reference on each: head frame, shapes up to ±6 rad and a sharp kink
+    (a whole turn between two nodes); and a swimmer's numbers do not depend on its column."""
+    params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=sp)
+    rng = np.random.default_rng(3)
+    s = np.linspace(0.0, 1.0, 51)
+    gamma = np.stack([a * np.sin(q * s + ph) + b * s for a, q, ph, b in
+                      rng.uniform([0.2, 2, 0, -2], [3, 12, 6.3, 2], (BALANCE_LANES, 4))], 1)
+    gamma[30:, 5] += 2 * np.pi                  # a whole turn between two nodes
+    gamma_t = rng.normal(0, 5, gamma.shape)
+    out = np.empty((3, BALANCE_LANES))
+    balance_block(gamma, gamma_t, body_vector(params), out)
+    u, omega = rigid_body_velocity(gamma.T, gamma_t.T, np.zeros(BALANCE_LANES), params)
+    np.testing.assert_allclose(out, np.vstack([u.T, omega]), rtol=1e-11, atol=1e-13)
+    order = rng.permutation(BALANCE_LANES)
+    shuffled = np.empty_like(out)
+    balance_block(gamma[:, order].copy(), gamma_t[:, order].copy(), body_vector(params),
+                  shuffled)
+    assert np.array_equal(shuffled, out[:, order])
+
+
+def test_the_block_balances_tangents_are_libms_to_rounding():
+    """cos and sin by arithmetic (so that the block's loops vectorise) against libm, over
+    ±40 rad."""
+    theta = np.linspace(-40.0, 40.0, 20001)
+    c, s = np.array([_cos_sin(t) for t in theta]).T
+    assert np.max(np.abs(c - np.cos(theta))) < 2e-15
+    assert np.max(np.abs(s - np.sin(theta))) < 2e-15

@@ -23,6 +23,7 @@ default: when ``num_envs`` ≥ 256).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -49,35 +50,60 @@ def _add(out: dict, info: dict, mask: np.ndarray, n: int) -> dict:
     """Merge ``info`` (leaves (n, ...) arrays, valid where ``mask``) into the vector info
     ``out`` as ``SyncVectorEnv`` lays it out: each key an (n, ...) array (zeros where an env
     has no value) beside a bool mask ``_key``; nested dicts recursively.  An all-false mask
-    adds nothing (no env has the keys)."""
+    adds nothing (no env has the keys); where every env has a key that ``out`` lacks, the
+    leaf itself is taken (leaves are made afresh each step)."""
     if not mask.any():
         return out
+    every = bool(mask.all())
     for key, value in info.items():
         if isinstance(value, dict):
             array = _add(out.get(key, {}), value, mask, n)
         else:
             array = out.get(key)
-            if array is None:
-                array = np.zeros((n,) + value.shape[1:], value.dtype)
-            array[mask] = value[mask]
-        flags = out.get(f"_{key}", np.zeros(n, bool))
+            if array is None and every:
+                array = value
+            else:
+                if array is None:
+                    array = np.zeros((n,) + value.shape[1:], value.dtype)
+                array[mask] = value[mask]
+        flags = out.get(f"_{key}")
+        if flags is None:
+            flags = np.ones(n, bool) if every else np.zeros(n, bool)
         flags[mask] = True
         out[key], out[f"_{key}"] = array, flags
     return out
 
 
 def _spread(values: dict, idx: np.ndarray, n: int) -> dict:
-    """Leaves (k, ...) for swimmers ``idx`` → (n, ...) arrays (zeros elsewhere)."""
+    """Leaves (k, ...) for swimmers ``idx`` (sorted, distinct) → (n, ...) arrays (zeros
+    elsewhere; the leaves themselves when ``idx`` is every swimmer)."""
     out = {}
     for key, v in values.items():
         if isinstance(v, dict):
             out[key] = _spread(v, idx, n)
         else:
             v = np.asarray(v)
+            if idx.size == n:
+                out[key] = v
+                continue
             full = np.zeros((n,) + v.shape[1:], v.dtype)
             full[idx] = v
             out[key] = full
     return out
+
+
+class _Picked(Sequence):
+    """The generators of swimmers ``idx``, looked up only if a task draws (most steps draw
+    nothing: a list of 1024 of them each step cost more than the task's arithmetic)."""
+
+    def __init__(self, rngs: list, idx: np.ndarray):
+        self._rngs, self._idx = rngs, idx
+
+    def __len__(self) -> int:
+        return len(self._idx)
+
+    def __getitem__(self, k):
+        return self._rngs[self._idx[k]]
 
 
 class PhaseVectorEnv(VectorEnv):
@@ -174,7 +200,7 @@ class PhaseVectorEnv(VectorEnv):
         if t.observe_params:
             parts.append(self._action[idx])
         heads = self._heads(idx)[0] if heads is None else heads
-        parts.append(self.task.extra_obs(idx, heads, [self._rngs[i] for i in idx]))
+        parts.append(self.task.extra_obs(idx, heads, _Picked(self._rngs, idx)))
         return np.clip(np.concatenate(parts, axis=1), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _info(self, idx: np.ndarray,

@@ -22,7 +22,7 @@ from . import rd_dae
 from .hydro import head_drag
 
 __all__ = ["rigid_body_velocity", "rigid_body_velocity_one", "body_vector", "body_velocity",
-           "pose_step"]
+           "pose_step", "balance_block", "BALANCE_LANES"]
 
 
 def _cross_z(a: np.ndarray) -> np.ndarray:
@@ -172,3 +172,117 @@ def _one(gamma, gamma_t, theta0, sp4, head_t, head_n, head_rot, eps):  # pragma:
         a[2, col] += lx * fy - ly * fx
     a[2, 2] -= head_rot
     return np.linalg.solve(a, b)
+
+
+#: swimmers a :func:`balance_block` call takes: its loops run across them, so they vectorise
+#: (8 float64 lanes of AVX-512 twice) with each swimmer's sums still taken node by node
+BALANCE_LANES = 16
+
+#: the scratch rows of :func:`balance_block`: 15 trapezoid sums, then the running tangent,
+#: R and w
+_SUMS, _RUNNING = 15, 6
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _cos_sin(theta):  # pragma: no cover - compiled
+    """(cos θ, sin θ) by arithmetic alone, so that a loop of them vectorises (libm's do not).
+
+    θ is reduced to [−π, π] by whole turns, the Taylor series (to u¹⁴ and u¹³) taken at
+    u = θ/8 and the angle doubled three times: within 2e-15 of libm for any |θ| < 1e9."""
+    k = np.rint(theta * (0.5 / np.pi))
+    r = (theta - k * 6.283185307179586) - k * 2.4492935982947064e-16    # 2π in two parts
+    u = 0.125 * r
+    q = u * u
+    c = 1.0 + q * (-1 / 2 + q * (1 / 24 + q * (-1 / 720 + q * (1 / 40320 + q * (
+        -1 / 3628800 + q * (1 / 479001600 + q * (-1 / 87178291200)))))))
+    s = u * (1.0 + q * (-1 / 6 + q * (1 / 120 + q * (-1 / 5040 + q * (1 / 362880 + q * (
+        -1 / 39916800 + q * (1 / 6227020800)))))))
+    for _ in range(3):
+        c, s = (c - s) * (c + s), 2.0 * s * c
+    return c, s
+
+
+@numba.njit(cache=True, error_model="numpy")
+def balance_block(gamma, gamma_t, body, out):  # pragma: no cover - compiled
+    """Head-frame (U_x, U_y, Ω) → out (3, L) of the shapes γ, γ_t (m, L) (θ₀ = 0; one column
+    per swimmer, L = :data:`BALANCE_LANES`), ``body`` from :func:`body_vector`.
+
+    The balance of :func:`_one` (same nodes, same trapezoid rules) with its arithmetic
+    rearranged to run across swimmers.  RFT drag on a velocity v is −Sp⁴ (v − ½ (v·t) t), so
+    every entry of the symmetric resistance matrix and of the deformation's force is a
+    trapezoid sum of a few products of t, R and w (q = R × t, p = w·t), accumulated in one
+    pass over the nodes; the 3 × 3 system is solved by cofactors.  Each swimmer's numbers do
+    not depend on its column or the others'.  Agrees with :func:`rigid_body_velocity` to
+    1e-13 (``tests/test_swimmer.py``); the cost per swimmer is on docs/benchmarks.md."""
+    m, lanes = gamma.shape[0], BALANCE_LANES
+    h = 1.0 / (m - 1)
+    sp4, head_t, head_n, head_rot, eps = body[0], body[1], body[2], body[3], body[4]
+    # allocated here, the scratch provably aliases no argument, which lets the loops vectorise
+    acc = np.zeros((_SUMS + _RUNNING, lanes))
+    for i in range(m):
+        wgt = h * (0.5 if i == 0 or i == m - 1 else 1.0)
+        for r in range(lanes):
+            tx, ty = _cos_sin(gamma[i, r])
+            if i == 0:
+                rx = ry = wx = wy = 0.0
+            else:                                  # R and w by the trapezoid rule
+                ux, uy, g_prev = acc[15, r], acc[16, r], gamma_t[i - 1, r]
+                rx = acc[17, r] + 0.5 * h * (ux + tx)
+                ry = acc[18, r] + 0.5 * h * (uy + ty)
+                wx = acc[19, r] + 0.5 * h * (-g_prev * uy - gamma_t[i, r] * ty)
+                wy = acc[20, r] + 0.5 * h * (g_prev * ux + gamma_t[i, r] * tx)
+            acc[15, r], acc[16, r], acc[17, r], acc[18, r] = tx, ty, rx, ry
+            acc[19, r], acc[20, r] = wx, wy
+            q = rx * ty - ry * tx
+            p = wx * tx + wy * ty
+            wtx, wty = wgt * tx, wgt * ty
+            acc[0, r] += wtx * tx
+            acc[1, r] += wtx * ty
+            acc[2, r] += wty * ty
+            acc[3, r] += wgt * rx
+            acc[4, r] += wgt * ry
+            acc[5, r] += q * wtx
+            acc[6, r] += q * wty
+            acc[7, r] += wgt * (rx * rx + ry * ry)
+            acc[8, r] += wgt * q * q
+            acc[9, r] += wgt * wx
+            acc[10, r] += wgt * wy
+            acc[11, r] += p * wtx
+            acc[12, r] += p * wty
+            acc[13, r] += wgt * (rx * wy - ry * wx)
+            acc[14, r] += wgt * p * q
+    for r in range(lanes):
+        # flagellum: −Sp⁴ [∫(I − ½ttᵀ), ∫(ẑ×R − ½ q t); ·, ∫(|R|² − ½ q²)]; w on the right
+        a00 = -sp4 * (1.0 - 0.5 * acc[0, r])
+        a01 = -sp4 * (-0.5 * acc[1, r])
+        a11 = -sp4 * (1.0 - 0.5 * acc[2, r])
+        a02 = -sp4 * (-acc[4, r] - 0.5 * acc[5, r])
+        a12 = -sp4 * (acc[3, r] - 0.5 * acc[6, r])
+        a22 = -sp4 * (acc[7, r] - 0.5 * acc[8, r])
+        b0 = sp4 * (acc[9, r] - 0.5 * acc[11, r])
+        b1 = sp4 * (acc[10, r] - 0.5 * acc[12, r])
+        b2 = sp4 * (acc[13, r] - 0.5 * acc[14, r])
+        # head: −Sp_T (u·t₀) t₀ − Sp_N (u·n₀) n₀ at its centre l = −ε t₀, which Ω moves by
+        # ẑ × l; torque about the base l × f, and −Sp_Ω Ω
+        t0x, t0y = _cos_sin(gamma[0, r])
+        lx, ly = -eps * t0x, -eps * t0y
+        kxx = head_t * t0x * t0x + head_n * t0y * t0y
+        kxy = (head_t - head_n) * t0x * t0y
+        kyy = head_t * t0y * t0y + head_n * t0x * t0x
+        fx, fy = kxx * -ly + kxy * lx, kxy * -ly + kyy * lx
+        a00 -= kxx
+        a01 -= kxy
+        a11 -= kyy
+        a02 -= fx
+        a12 -= fy
+        a22 -= (lx * fy - ly * fx) + head_rot
+        c00 = a11 * a22 - a12 * a12
+        c01 = a02 * a12 - a01 * a22
+        c02 = a01 * a12 - a02 * a11
+        c11 = a00 * a22 - a02 * a02
+        c12 = a01 * a02 - a00 * a12
+        c22 = a00 * a11 - a01 * a01
+        det = a00 * c00 + a01 * c01 + a02 * c02
+        out[0, r] = (c00 * b0 + c01 * b1 + c02 * b2) / det
+        out[1, r] = (c01 * b0 + c11 * b1 + c12 * b2) / det
+        out[2, r] = (c02 * b0 + c12 * b1 + c22 * b2) / det

@@ -50,7 +50,7 @@ class SurrogateSwimmers:
         self._field_mean = [weights.mean[k::3].copy() for k in range(3)]
         self._field_basis = [np.ascontiguousarray(weights.basis[:, k::3] * weights.scale[k::3])
                              for k in range(3)]
-        self._decodings: dict[bytes, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._decodings: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
     # -- controls --------------------------------------------------------------------------
     def normalise(self, controls: np.ndarray) -> np.ndarray:
@@ -122,25 +122,22 @@ class SurrogateSwimmers:
         if idx.ndim != 1 or np.any(idx < 0) or np.any(idx >= m):
             raise ValueError(f"sensor_index must be node indices in [0, {m - 1}], got {idx!r}")
         rows = np.arange(self.n) if rows is None else np.asarray(rows, np.int64)
-        out = {}
-        for name, (mean, basis) in zip(("gamma", "n_plus", "n_minus"), self._decoding(idx)):
-            values = np.empty((rows.size, idx.size))
-            args = (self.z, rows, mean, basis, values)
-            if self.parallel:
-                kernel.serial_first(kernel.decode_parallel, kernel.decode, args)
-                kernel.decode_parallel(*args)
-            else:
-                kernel.decode(*args)
-            out[name] = values
-        return out
+        mean, basis = self._decoding(idx)
+        values = np.empty((rows.size, 3 * idx.size))
+        kernel.decode(self.z, rows, mean, basis, values)
+        k = idx.size
+        return {"gamma": values[:, :k], "n_plus": values[:, k:2 * k],
+                "n_minus": values[:, 2 * k:]}
 
-    def _decoding(self, idx: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Per field, the mean (K,) and basis·scale (d, K) at nodes ``idx``: sliced once per
-        node set (an env reads the same sensors every step)."""
+    def _decoding(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The mean (3K,) and basis·scale (d, 3K) of γ, n⁺, n⁻ at nodes ``idx``, side by
+        side: sliced once per node set (an env reads the same sensors every step)."""
         key = idx.tobytes()
         if key not in self._decodings:
-            self._decodings[key] = [(mean[idx].copy(), np.ascontiguousarray(basis[:, idx]))
-                                    for mean, basis in zip(self._field_mean, self._field_basis)]
+            self._decodings[key] = (
+                np.concatenate([mean[idx] for mean in self._field_mean]),
+                np.ascontiguousarray(np.concatenate([basis[:, idx] for basis in
+                                                     self._field_basis], axis=1)))
         return self._decodings[key]
 
     def get_state(self) -> dict[str, np.ndarray]:
