@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["configure"]
+__all__ = ["configure", "serial_first"]
 
 
 def _source_hash(root: Path) -> str:
@@ -35,3 +35,26 @@ def configure() -> None:
     os.environ["NUMBA_CACHE_DIR"] = str(cache)
     if "numba" in sys.modules:          # already imported: its config was read at import
         sys.modules["numba"].config.CACHE_DIR = str(cache)
+
+
+#: parallel kernels already started in this process (:func:`serial_first`)
+_STARTED: set = set()
+
+
+def serial_first(parallel, serial, args: tuple) -> None:
+    """Have ``serial`` compiled (or loaded) for the types of ``args`` before ``parallel``, its
+    parallel twin, first runs in this process.
+
+    numba's parfor array analysis fails ("Dimension mismatch") on inlined helpers such as the
+    phase rung's weight tuples when a parallel kernel is the first to compile them: a fresh
+    cache and ``gym.make_vec(..., num_envs=1024, model="phase")`` as a process's first call.
+    Compiled after the serial twin, it compiles; with a warm cache both only load.  After the
+    first call the check is skipped: asking numba for a kernel's signatures costs about 50 µs,
+    a step's worth at 1024 envs.
+    """
+    if parallel in _STARTED:
+        return
+    if not parallel.signatures:
+        import numba   # here: configure() must run before numba is first imported
+        serial.compile(tuple(numba.typeof(a) for a in args))
+    _STARTED.add(parallel)

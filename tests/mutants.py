@@ -282,6 +282,16 @@ def surrogate_ignores_asymmetry():
     swimmers.SurrogateSwimmers.normalise = normalise
 
 
+def block_balance_drops_head_rotation():
+    import inspect
+    import numba
+    from flagella_gym.physics import rigid_body
+    source = inspect.getsource(rigid_body.balance_block.py_func)
+    source = source[source.index("def "):].replace("+ head_rot", "+ 0.0")
+    scope = dict(vars(rigid_body))
+    exec(source, scope)
+    rigid_body.balance_block = numba.njit(error_model="numpy")(scope["balance_block"])
+
 #: mutation -> the test that must fail under it
 MUTANTS = {
     "ida_default_conv_fails": "tests/test_envs.py::test_random_actions_at_the_bounds_stay_finite[decoupled-2000]",
@@ -315,6 +325,7 @@ MUTANTS = {
     "lost_episode_ends_at_the_new_start": "tests/test_dask_vec_env.py::test_a_killed_worker_costs_its_episode_only_and_its_env_is_made_again",
     "surrogate_starts_at_snapshot_zero": "tests/test_surrogate.py::test_reset_starts_on_the_decoupled_rungs_snapshot_and_pose",
     "surrogate_ignores_asymmetry": "tests/test_surrogate.py::test_on_a_constant_control_the_surrogate_keeps_the_decoupled_cycle",
+    "block_balance_drops_head_rotation": "tests/test_swimmer.py::test_the_block_balance_is_the_vectorised_balance_per_swimmer",
 }
 
 

@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from .._numba_cache import serial_first as _serial_first
 from ..physics.rigid_body import _one, body_vector
 from .table import PhaseTables
 
@@ -167,6 +168,10 @@ def _times(name: str, value) -> np.ndarray:
         raise ValueError(f"{name} must be 3 finite times in (0, inf) τ (activity, asymmetry, "
                          f"viscosity), got {value!r}")
     return value
+
+
+#: swimmers from which :meth:`PhaseSwimmers.fields` looks them up on all threads
+_FIELDS_PARALLEL_FROM = 128
 
 
 class PhaseSwimmers:
@@ -362,9 +367,11 @@ class PhaseSwimmers:
         table, nodes = _sensor_table(_derived(self.tables, self._gain), idx)
         out = np.empty((phase.shape[0], idx.size, 3))
         args = (phase, effective, nodes, table, self._aux, self._shape, out)
-        if self.parallel:
+        # a recorder's few swimmers are less work than waking the threads (the same numbers)
+        parallel = self.parallel and phase.shape[0] >= _FIELDS_PARALLEL_FROM
+        if parallel:
             _serial_first(_fields_parallel, _fields, args)
-        (_fields_parallel if self.parallel else _fields)(*args)
+        (_fields_parallel if parallel else _fields)(*args)
         return {"gamma": out[..., 0], "n_plus": out[..., 1], "n_minus": out[..., 2]}
 
     def velocity(self, controls: np.ndarray) -> np.ndarray:
@@ -712,17 +719,3 @@ def _fields_impl(phase, ueff, idx, table, aux, shape, out):  # pragma: no cover
 
 _fields = numba.njit(cache=True)(_fields_impl)
 _fields_parallel = numba.njit(cache=True, parallel=True)(_fields_impl)
-
-
-def _serial_first(parallel, serial, args: tuple) -> None:
-    """Have ``serial`` compiled (or loaded) for the types of ``args`` before ``parallel``, its
-    parallel twin, first runs in this process.
-
-    numba's parfor array analysis fails ("Dimension mismatch") on the inlined weight tuples
-    of :func:`_corners` and :func:`_cell` when a parallel kernel is the first to compile them:
-    a fresh cache and ``gym.make_vec(..., num_envs=1024, model="phase")`` as a process's first
-    call.  Compiled after the serial twin, it compiles.  Un-inlining the helpers instead made
-    the phase rung 5× slower.  With a warm cache both only load.
-    """
-    if not parallel.signatures:
-        serial.compile(tuple(numba.typeof(a) for a in args))

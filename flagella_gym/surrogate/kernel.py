@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from .._numba_cache import serial_first
 from ..physics.rigid_body import BALANCE_LANES, balance_block
 
 __all__ = ["Network", "BLOCK", "advance", "advance_parallel", "decode", "pose_along",
@@ -240,18 +241,3 @@ def decode(z, rows, mean, basis, out):  # pragma: no cover - compiled
             zk = z[i, k]
             for j in range(out.shape[1]):
                 out[r, j] += basis[k, j] * zk
-
-
-#: parallel kernels already run once in this process (:func:`serial_first`)
-_STARTED: set = set()
-
-
-def serial_first(parallel, serial, args: tuple) -> None:
-    """Have ``serial`` compiled (or loaded) for ``args`` before its parallel twin first runs
-    in this process: numba's parfor analysis can fail on a fresh cache when a parallel kernel
-    is the first to compile the helpers it inlines (the phase rung's measured failure)."""
-    if parallel in _STARTED:         # asking numba for its signatures costs ~50 µs a step
-        return
-    if not parallel.signatures:
-        serial.compile(tuple(numba.typeof(a) for a in args))
-    _STARTED.add(parallel)
