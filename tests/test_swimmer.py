@@ -245,7 +245,7 @@ def test_compiled_rigid_body_velocity_matches_the_vectorised_balance(sp, theta0)
 @pytest.mark.parametrize("sp", [1.0, 3.0])
 def test_the_block_balance_is_the_vectorised_balance_per_swimmer(sp):
     """The surrogate's balance across 16 swimmers (rearranged sums, tangents by arithmetic)
-    against the numpy reference on each: head frame, shapes up to ±6 rad and a sharp kink
+    against the numpy reference on each: head frame, shapes of several radians and a sharp kink
     (a whole turn between two nodes); and a swimmer's numbers do not depend on its column."""
     params = SwimmerParams(**preset("bull-sperm").as_dict(), sp=sp)
     rng = np.random.default_rng(3)

@@ -188,7 +188,8 @@ def _cos_sin(theta):  # pragma: no cover - compiled
     """(cos θ, sin θ) by arithmetic alone, so that a loop of them vectorises (libm's do not).
 
     θ is reduced to [−π, π] by whole turns, the Taylor series (to u¹⁴ and u¹³) taken at
-    u = θ/8 and the angle doubled three times: within 2e-15 of libm for any |θ| < 1e9."""
+    u = θ/8 and the angle doubled three times: within 2e-15 of libm for |θ| ≤ 40 (a
+    flagellum's tangent angles are a few radians); the reduction loses about |θ|·1e-16."""
     k = np.rint(theta * (0.5 / np.pi))
     r = (theta - k * 6.283185307179586) - k * 2.4492935982947064e-16    # 2π in two parts
     u = 0.125 * r
