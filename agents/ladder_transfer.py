@@ -25,7 +25,7 @@ import os
 
 import numpy as np
 
-from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
+from flagella_gym.agents.evaluation import compare_policies, rung_counts, summarize_outcomes
 from flagella_gym.agents.ranking import paired_difference, recovered_fraction, wilson_interval
 from flagella_gym.agents.training import policy_config
 from flagella_gym.strict_json import strict
@@ -45,15 +45,11 @@ def _run_config(path: str):
 
 
 def _episodes(items: list[str]) -> dict[str, int]:
-    """["phase=200", "chemoeh=30"] → {"phase": 200, "chemoeh": 30}."""
-    out = {}
-    for item in items:
-        rung, _, n = item.partition("=")
-        if rung not in ("phase", "decoupled", "chemoeh") or not n.isdigit() or int(n) < 1:
-            raise SystemExit(f"--episodes: RUNG=N with RUNG phase|decoupled|chemoeh and N ≥ 1, "
-                             f"got {item!r}")
-        out[rung] = int(n)
-    return out
+    """["chemoeh=20", …] → {"chemoeh": 20, …}; a bad item ends the script, naming it."""
+    try:
+        return rung_counts(items, "--episodes", ("phase", "decoupled", "chemoeh"))
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def main() -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from flagella_gym.agents.evaluation import compare_policies, summarize_outcomes
+from flagella_gym.agents.evaluation import compare_policies, rung_counts, summarize_outcomes
 from flagella_gym.agents.ranking import wilson_interval
 from flagella_gym.agents.training import SHIPPED_POLICY, policy_config
 from flagella_gym.strict_json import strict
@@ -27,15 +27,11 @@ RUNGS = ("phase", "surrogate", "decoupled", "chemoeh")
 
 
 def _episodes(items: list[str]) -> dict[str, int]:
-    """["surrogate=500", "chemoeh=20"] → {"surrogate": 500, "chemoeh": 20}."""
-    out = {}
-    for item in items:
-        rung, _, n = item.partition("=")
-        if rung not in RUNGS or not n.isdigit() or int(n) < 1:
-            raise SystemExit(f"--episodes: RUNG=N with RUNG one of {RUNGS} and N ≥ 1, got "
-                             f"{item!r}")
-        out[rung] = int(n)
-    return out
+    """["chemoeh=20", …] → {"chemoeh": 20, …}; a bad item ends the script, naming it."""
+    try:
+        return rung_counts(items, "--episodes", RUNGS)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def main() -> None:

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import flagella_gym  # noqa: F401  (registers the ids)
-from flagella_gym.agents.evaluation import compare_policies
+from flagella_gym.agents.evaluation import compare_policies, rung_counts
 from flagella_gym.agents.ranking import mean_interval, paired_difference
 from flagella_gym.agents.training import policy_config
 
@@ -86,7 +86,10 @@ def main() -> None:
     config = policy_config(args.policy)
     if config is None:
         raise SystemExit("the policy needs the config.json of its run folder beside it")
-    per_rung = {k: int(v) for k, v in (item.split("=") for item in args.rung_episodes)}
+    try:
+        per_rung = rung_counts(args.rung_episodes, "--rung-episodes")
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
     train_kwargs = dict(config.env_kwargs)
     constant, scan = best_constant(config.env_id, train_kwargs,
                                    np.linspace(-1.0, 1.0, args.scan_actions),

@@ -366,23 +366,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return _bench_done(f"evaluate-{args.model}", table, args)
 
 
-def _rung_counts(text: str | None) -> dict[str, int]:
-    """"chemoeh=10,phase=200" -> {"chemoeh": 10, "phase": 200}."""
-    counts = {}
-    for item in filter(None, (text or "").split(",")):
-        rung, _, number = item.partition("=")
-        if not number.isdigit() or int(number) < 1:
-            raise ValueError(f"rung-episodes must be RUNG=N[,RUNG=N] with N ≥ 1, got {text!r}")
-        counts[rung.strip()] = int(number)
-    return counts
-
-
 def _cmd_fidelity_report(args: argparse.Namespace) -> int:
+    from .agents.evaluation import rung_counts
     from .agents.fidelity_report import run_fidelity_report
     controllers = args.controllers.split(",") if args.controllers else None
     report = run_fidelity_report(
         [r.strip() for r in args.rungs.split(",") if r.strip()], args.episodes, args.seed,
-        rung_episodes=_rung_counts(args.rung_episodes), controllers=controllers,
+        rung_episodes=rung_counts(filter(None, (args.rung_episodes or "").split(",")),
+                                  "rung-episodes"), controllers=controllers,
         workers=args.workers, scheduler=args.scheduler, out=args.out,
         progress=not args.json, log=(lambda *_: None) if args.json else print)
     if not args.json:

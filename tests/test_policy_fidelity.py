@@ -87,6 +87,21 @@ def test_compare_rungs_names_the_controller_with_the_largest_gap():
     assert pair["mmrv"] == pytest.approx((0 + 0.4 + 0.4) / 3)
 
 
+@pytest.mark.parametrize("items, rungs, message", [
+    (["chemoeh=0"], None, "rung-episodes must be RUNG=N and N ≥ 1, got 'chemoeh=0'"),
+    (["phase"], None, "got 'phase'"),
+    (["surrogate=5"], ("phase", "chemoeh"), "RUNG one of phase|chemoeh"),
+])
+def test_rung_counts_read_rung_equals_n_and_name_the_option(items, rungs, message):
+    """The RUNG=N lists of fidelity-report and the agents' scripts: counts per rung, and a
+    bad item refused with the option, the valid form and the item."""
+    from flagella_gym.agents.evaluation import rung_counts
+    assert rung_counts([" chemoeh=20", "phase=200"], "rung-episodes") == {"chemoeh": 20,
+                                                                          "phase": 200}
+    with pytest.raises(ValueError, match=message.replace("|", r"\|")):
+        rung_counts(items, "rung-episodes", rungs)
+
+
 def test_fidelity_report_command_contract_and_resume(tmp_path):
     """`fidelity-report --rungs phase,decoupled --episodes N --seed S --json`: the last stdout
     line holds controllers → rung → success_rate, mean_return, success_ci, return_ci and

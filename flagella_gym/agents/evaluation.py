@@ -17,7 +17,23 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = ["EpisodeOutcome", "SampledActions", "run_episode", "summarize_outcomes",
-           "format_table", "build_policy", "compare_policies"]
+           "format_table", "build_policy", "compare_policies", "rung_counts"]
+
+
+def rung_counts(items: Iterable[str], option: str,
+                rungs: Sequence[str] | None = None) -> dict[str, int]:
+    """Episodes per rung from ``RUNG=N`` items: ["chemoeh=20", "phase=200"] →
+    {"chemoeh": 20, "phase": 200}; ValueError naming ``option`` for an item that is not
+    RUNG=N with N ≥ 1 (and, given ``rungs``, RUNG one of them)."""
+    counts = {}
+    for item in items:
+        rung, _, number = item.partition("=")
+        rung = rung.strip()
+        if not number.isdigit() or int(number) < 1 or (rungs is not None and rung not in rungs):
+            allowed = "" if rungs is None else f" with RUNG one of {'|'.join(rungs)}"
+            raise ValueError(f"{option} must be RUNG=N{allowed} and N ≥ 1, got {item!r}")
+        counts[rung] = int(number)
+    return counts
 
 
 @dataclass(frozen=True)
