@@ -90,10 +90,10 @@ def generate_switch_data(spec: SurrogateSpec, store_path: str, *, scheduler: str
     store = SweepStore(store_path)
     store.remove_stale_temporaries()
     seeds = spec.training_seeds() + spec.validation_seeds()
-    ids = {_sequence_id(spec, s): s for s in seeds}
+    ids = {s: _sequence_id(spec, s) for s in seeds}
     # a failed sequence is computed again; a completed one never
     done = {r["run_id"] for r in store.records() if r.get("status") == "completed"}
-    todo = [s for s in seeds if _sequence_id(spec, s) not in done]
+    todo = [s for s in seeds if ids[s] not in done]
     log(f"{len(seeds)} sequences, {len(seeds) - len(todo)} already in {store.path}, "
         f"{len(todo)} to compute")
     start = time.perf_counter()
@@ -101,10 +101,11 @@ def generate_switch_data(spec: SurrogateSpec, store_path: str, *, scheduler: str
         from distributed import as_completed
         with client_for(scheduler, workers) as client:
             futures = [client.submit(_execute, spec.as_dict(), s, store.path, pure=False,
-                                     key=f"switches-{_sequence_id(spec, s)}") for s in todo]
+                                     key=f"switches-{ids[s]}") for s in todo]
             for future in as_completed(futures):
                 store.write_record(future.result())
-    failed = [r for r in store.records() if r["run_id"] in ids and r["status"] != "completed"]
+    mine = set(ids.values())
+    failed = [r for r in store.records() if r["run_id"] in mine and r["status"] != "completed"]
     return {"sequences": len(seeds), "computed": len(todo), "failed": len(failed),
             "failures": [(r["seed"], r["failure_reason"]) for r in failed][:3],
             "wall_s": time.perf_counter() - start}
